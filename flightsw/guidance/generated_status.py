@@ -1,0 +1,77 @@
+"""Solver status of the generated backends, mapped onto the flight status enum.
+
+``SolveStatus`` is the guidance module's enum (``flightsw.guidance.status``) when it is
+present; until it lands this module provides one with the same members (the contract of
+issue 3: OK, OK_INACCURATE, INFEASIBLE, NUMERIC, MAX_ITER, TIME, INPUT_REJECTED).
+"""
+
+from __future__ import annotations
+
+import enum
+
+try:  # the guidance module's enum, when present
+    from flightsw.guidance.status import SolveStatus  # type: ignore[import-not-found]
+except ImportError:  # pragma: no cover - exercised until flightsw.guidance.status lands
+
+    class SolveStatus(enum.Enum):  # type: ignore[no-redef]
+        """Outcome of one guidance solve (one enum for every backend)."""
+
+        OK = "ok"
+        OK_INACCURATE = "ok_inaccurate"
+        INFEASIBLE = "infeasible"
+        NUMERIC = "numeric"
+        MAX_ITER = "max_iter"
+        TIME = "time"
+        INPUT_REJECTED = "input_rejected"
+
+
+#: ECOS exit codes (ecos.h): 0 optimal, 10 optimal to reduced accuracy, 1/11 primal
+#: infeasible (certificate found, full/reduced accuracy), 2/12 dual infeasible (primal
+#: unbounded: impossible for this bounded problem, so a numerical failure), -1 max
+#: iterations, -2 numerics (search direction unreliable), -3 outside the cone, -4
+#: interrupted, -7 fatal.
+ECOS_STATUS = {
+    0: SolveStatus.OK,
+    10: SolveStatus.OK_INACCURATE,
+    1: SolveStatus.INFEASIBLE,
+    11: SolveStatus.INFEASIBLE,
+    2: SolveStatus.NUMERIC,
+    12: SolveStatus.NUMERIC,
+    -1: SolveStatus.MAX_ITER,
+    -2: SolveStatus.NUMERIC,
+    -3: SolveStatus.NUMERIC,
+    -4: SolveStatus.TIME,
+    -7: SolveStatus.NUMERIC,
+}
+
+#: QOCO exit codes (enums.h): 0 unsolved, 1 solved, 2 solved inaccurate, 3 numerical
+#: error, 4 max iterations. QOCO has no infeasibility detection: an infeasible problem
+#: ends with 3 (or 4); see :func:`map_status`.
+QOCO_STATUS = {
+    0: SolveStatus.NUMERIC,
+    1: SolveStatus.OK,
+    2: SolveStatus.OK_INACCURATE,
+    3: SolveStatus.NUMERIC,
+    4: SolveStatus.MAX_ITER,
+}
+
+#: Scaled primal residual above which a failed QOCO solve is reported as infeasible.
+QOCO_INFEASIBLE_PRES = 1e-3
+
+
+def map_status(solver: str, code: int, primal_residual: float) -> SolveStatus:
+    """Map a generated solver's own integer status to :class:`SolveStatus`.
+
+    ``solver`` is ``ecos``, ``qoco`` or ``qocogen``. For QOCO, a numerical-error or
+    max-iteration exit whose final primal residual (scaled units) is still above
+    :data:`QOCO_INFEASIBLE_PRES` means no iterate came near the feasible set: reported
+    as INFEASIBLE (QOCO gives no certificate; ECOS does).
+    """
+    if solver == "ecos":
+        return ECOS_STATUS.get(int(code), SolveStatus.NUMERIC)
+    st = QOCO_STATUS.get(int(code), SolveStatus.NUMERIC)
+    if st in (SolveStatus.NUMERIC, SolveStatus.MAX_ITER) and not (
+        primal_residual <= QOCO_INFEASIBLE_PRES
+    ):
+        return SolveStatus.INFEASIBLE
+    return st
