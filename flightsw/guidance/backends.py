@@ -1,0 +1,180 @@
+"""Solver backends behind one seam: ECOS and Clarabel on the same conic data.
+
+The seam is :class:`Backend`: ``solve(transcription) -> BackendResult``. A backend reads
+the transcription's frozen :class:`~flightsw.guidance.layout.ConicLayout` (``c, A, b, G, h,
+dims``, CSC with a fixed pattern) and writes the primal solution into ``result.x``
+(same variable order as the layout). A generated C solver (codegen issue) plugs in as one
+more class with the same method: it may read the conic data, or the scaled per-node
+parameters of ``transcription.model`` (``Ahat, Bhat, chat, x0s, xfs, beta1, gamma1, ...``)
+if its problem is parametrised that way; it must map its exit codes onto
+:class:`~flightsw.guidance.status.SolveStatus`. Register it with :func:`register_backend`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from flightsw.errors import ConfigError
+from flightsw.guidance.layout import ConicLayout
+from flightsw.guidance.problem import Array
+from flightsw.guidance.status import SolveStatus
+
+
+@dataclass
+class BackendResult:
+    """What a backend returns: mapped status, primal x (layout order), diagnostics."""
+
+    status: SolveStatus
+    x: Array
+    iterations: int = 0
+    solve_time_s: float = 0.0
+    objective: float = float("nan")
+    raw_status: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class HasLayout(Protocol):
+    layout: ConicLayout
+
+
+class Backend(Protocol):
+    """A conic solver. ``name`` is the CLI name (``--solver``)."""
+
+    name: str
+
+    def solve(self, transcription: HasLayout) -> BackendResult:
+        """Solve the transcription's current conic data; never raises for solver failures."""
+        ...
+
+
+_ECOS_STATUS = {
+    0: SolveStatus.OK,
+    10: SolveStatus.OK_INACCURATE,
+    1: SolveStatus.INFEASIBLE,
+    11: SolveStatus.INFEASIBLE,
+    2: SolveStatus.NUMERIC,  # dual infeasible (unbounded): impossible for cost >= 0
+    12: SolveStatus.NUMERIC,
+    -1: SolveStatus.MAX_ITER,
+    -2: SolveStatus.NUMERIC,
+    -3: SolveStatus.NUMERIC,
+    -4: SolveStatus.NUMERIC,
+    -7: SolveStatus.NUMERIC,
+}
+
+
+class EcosBackend:
+    """ECOS (Domahidi et al. 2013) through its Python package, the thesis's solver."""
+
+    name = "ecos"
+
+    def __init__(self, *, max_iters: int = 200, feastol: float = 1e-8, abstol: float = 1e-8,
+                 reltol: float = 1e-8) -> None:
+        self.options = {"max_iters": max_iters, "feastol": feastol, "abstol": abstol,
+                        "reltol": reltol, "verbose": False}
+
+    def solve(self, transcription: HasLayout) -> BackendResult:
+        import ecos
+
+        L = transcription.layout
+        dims = {"l": L.dims.l, "q": list(L.dims.q), "e": 0}
+        t0 = time.perf_counter()
+        try:
+            sol = ecos.solve(L.c, L.G, L.h, dims, L.A, L.b, **self.options)
+        except (ValueError, TypeError) as exc:  # ECOS refuses malformed data
+            return BackendResult(SolveStatus.INPUT_REJECTED, np.full(L.n, np.nan),
+                                 solve_time_s=time.perf_counter() - t0, raw_status=str(exc))
+        wall = time.perf_counter() - t0
+        info = sol["info"]
+        flag = int(info["exitFlag"])
+        status = _ECOS_STATUS.get(flag, SolveStatus.NUMERIC)
+        timing = info.get("timing", {})
+        return BackendResult(
+            status=status,
+            x=np.asarray(sol["x"], dtype=float),
+            iterations=int(info["iter"]),
+            solve_time_s=float(timing.get("runtime", wall)),
+            objective=float(info["pcost"]),
+            raw_status=f"{flag} {info.get('infostring', '')}".strip(),
+            info={"wall_time_s": wall},
+        )
+
+
+class ClarabelBackend:
+    """Clarabel (interior point, homogeneous embedding) through its Python package."""
+
+    name = "clarabel"
+
+    def __init__(self, *, max_iter: int = 200, tol: float = 1e-8) -> None:
+        self.max_iter = max_iter
+        self.tol = tol
+        self._P = None
+
+    def solve(self, transcription: HasLayout) -> BackendResult:
+        import clarabel
+        import scipy.sparse as sp
+
+        L = transcription.layout
+        M, bh = L.stacked()
+        if self._P is None or self._P.shape[0] != L.n:
+            self._P = sp.csc_matrix((L.n, L.n))
+        cones = []
+        if L.dims.p:
+            cones.append(clarabel.ZeroConeT(L.dims.p))
+        if L.dims.l:
+            cones.append(clarabel.NonnegativeConeT(L.dims.l))
+        cones.extend(clarabel.SecondOrderConeT(q) for q in L.dims.q)
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.max_iter = self.max_iter
+        settings.tol_gap_abs = self.tol
+        settings.tol_gap_rel = self.tol
+        settings.tol_feas = self.tol
+        t0 = time.perf_counter()
+        solver = clarabel.DefaultSolver(self._P, L.c, M, bh, cones, settings)
+        sol = solver.solve()
+        wall = time.perf_counter() - t0
+        name = str(sol.status).split(".")[-1]
+        status = {
+            "Solved": SolveStatus.OK,
+            "AlmostSolved": SolveStatus.OK_INACCURATE,
+            "PrimalInfeasible": SolveStatus.INFEASIBLE,
+            "AlmostPrimalInfeasible": SolveStatus.INFEASIBLE,
+            "MaxIterations": SolveStatus.MAX_ITER,
+            "MaxTime": SolveStatus.TIME,
+        }.get(name, SolveStatus.NUMERIC)
+        return BackendResult(
+            status=status,
+            x=np.asarray(sol.x, dtype=float),
+            iterations=int(sol.iterations),
+            solve_time_s=float(sol.solve_time),
+            objective=float(sol.obj_val),
+            raw_status=name,
+            info={"wall_time_s": wall},
+        )
+
+
+_REGISTRY: dict[str, type] = {"ecos": EcosBackend, "clarabel": ClarabelBackend}
+
+
+def register_backend(name: str, factory: type) -> None:
+    """Make a backend available by name (e.g. a generated C solver adapter)."""
+    _REGISTRY[name] = factory
+
+
+def backend_names() -> tuple[str, ...]:
+    """Names accepted by :func:`make_backend` (and ``--solver``)."""
+    return tuple(_REGISTRY)
+
+
+def make_backend(name: str, **options: Any) -> Backend:
+    """Backend instance by name; unknown names raise ConfigError listing the choices."""
+    try:
+        factory = _REGISTRY[name]
+    except KeyError:
+        raise ConfigError(f"unknown solver {name!r}; allowed: {', '.join(_REGISTRY)}",
+                          key="solver") from None
+    return factory(**options)

@@ -1,0 +1,123 @@
+"""Exact ZOH discretisation of x = [r, v, z] (eqs. 4.23-4.31, 4.77-4.79, 4.84).
+
+For every node k the discrete model is ``x_k+1 = A_k x_k + B_k u_k + c_k`` with u_k held
+on [t_k, t_k+1). ``A_k = e^(A_c,k dt)`` and ``B_k = int_0^dt e^(A_c,k s) ds B_c``
+(eqs. 4.26/4.27), computed from the matrix exponential of the augmented matrix
+``[[A_c, B_c], [0, 0]] dt`` (exact), or from the Taylor series of eqs. 4.78/4.79
+truncated after dt^order (``taylor_order``, Table 4.6). ``c_k = B_k [g_k; 0]`` carries the
+uniform or time-variant gravity (eqs. 4.23, 4.84); the LTV model (eq. 4.77) has no c_k:
+gravity sits in ``A_c(r_k) = [[0, I, 0], [-mu/|r_k|^3 I, 0, 0], [0, 0, 0]]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from flightsw.guidance.problem import Array, GravityModel, ProblemData
+
+NX = 7  #: state size [r, v, z]
+NU = 4  #: control size [tau, sigma]
+
+
+def continuous_matrices(alpha_s_m: float, w2_s2: float = 0.0) -> tuple[Array, Array]:
+    """``A_c`` (eq. 4.24/4.77, with ``-w2 I`` in the v-from-r block) and ``B_c`` (eq. 4.25).
+
+    ``w2_s2 = mu/|r|^3`` [1/s^2] (0 for uniform gravity); ``alpha_s_m`` is a (eq. 4.4).
+    """
+    A = np.zeros((NX, NX))
+    A[0:3, 3:6] = np.eye(3)
+    A[3:6, 0:3] = -w2_s2 * np.eye(3)
+    B = np.zeros((NX, NU))
+    B[3:6, 0:3] = np.eye(3)
+    B[6, 3] = -alpha_s_m
+    return A, B
+
+
+class Discretisation:
+    """Per-node discrete matrices, allocated once for N nodes and refilled by :meth:`fill`.
+
+    ``A`` (N, 7, 7), ``B`` (N, 7, 4), ``c`` (N, 7): ``x_k+1 = A[k] x_k + B[k] u_k + c[k]``
+    in SI units of the problem frame.
+    """
+
+    def __init__(self, n_steps: int) -> None:
+        self.n_steps = n_steps
+        self.A = np.zeros((n_steps, NX, NX))
+        self.B = np.zeros((n_steps, NX, NU))
+        self.c = np.zeros((n_steps, NX))
+        self._M = np.zeros((n_steps, NX + NU, NX + NU))
+
+    def fill(self, data: ProblemData) -> None:
+        """Compute A_k, B_k, c_k for ``data`` (gravity model and order from its structure)."""
+        s = data.structure
+        n, dt = self.n_steps, data.dt_s
+        M = self._M
+        M.fill(0.0)
+        M[:, 0:3, 3:6] = np.eye(3) * dt
+        M[:, 3:6, NX : NX + 3] = np.eye(3) * dt
+        M[:, 6, NX + 3] = -data.alpha_s_m * dt
+        if s.gravity is GravityModel.LTV:
+            r = data.r_nominal_m
+            w2 = data.mu_m3_s2 / np.einsum("ij,ij->i", r, r) ** 1.5
+            for i in range(3):
+                M[:, 3 + i, i] = -w2 * dt
+            self._expm_rows(M, range(n), s.taylor_order)
+            self.c.fill(0.0)
+            return
+        # uniform / time-variant g: A_c is the same at every node (eq. 4.84)
+        self._expm_rows(M, range(1), s.taylor_order)
+        self.A[1:] = self.A[0]
+        self.B[1:] = self.B[0]
+        np.einsum("kij,kj->ki", self.B[:, :, 0:3], data.g_m_s2, out=self.c)
+
+    def _expm_rows(self, M: Array, rows: range, order: int | None) -> None:
+        sl = slice(rows.start, rows.stop)
+        if order is None:
+            E = scipy.linalg.expm(M[sl])
+        else:
+            E = _taylor_expm(M[sl], order)
+        self.A[sl] = E[:, 0:NX, 0:NX]
+        self.B[sl] = E[:, 0:NX, NX:]
+
+
+def _taylor_expm(M: Array, order: int) -> Array:
+    """``sum_j=0..order M^j / j!`` of stacked matrices: eqs. 4.78 and 4.79 together.
+
+    With ``M = [[A dt, B dt], [0, 0]]`` the top-right block of ``M^j/j!`` is
+    ``A^(j-1) B dt^j / j!``, so one truncation after dt^order gives both series.
+    """
+    eye = np.broadcast_to(np.eye(M.shape[-1]), M.shape)
+    out = eye.copy()
+    term = eye.copy()
+    for j in range(1, order + 1):
+        term = term @ M / j
+        out += term
+    return out
+
+
+def simulate_discrete(
+    disc: Discretisation, x0: Array, u: Array, out: Array | None = None
+) -> Array:
+    """States x_0..x_N (N+1, 7) from x_0 and controls u (N, 4) through ``disc``."""
+    n = disc.n_steps
+    x = np.empty((n + 1, NX)) if out is None else out
+    x[0] = x0
+    for k in range(n):
+        x[k + 1] = disc.A[k] @ x[k] + disc.B[k] @ u[k] + disc.c[k]
+    return x
+
+
+def gravity_point_mass(mu_m3_s2: float, r_m: Array) -> Array:
+    """Point-mass gravity -mu r/|r|^3 (eq. 4.75) of (..., 3) positions [m/s^2]."""
+    r = np.asarray(r_m, dtype=float)
+    d = np.sqrt(np.einsum("...i,...i->...", r, r))[..., None]
+    return -mu_m3_s2 * r / d**3
+
+
+def harmonic_check(mu_m3_s2: float, r_m: Array, dt_s: float) -> tuple[float, float]:
+    """Closed form ``(cos w dt, sin(w dt)/w)`` of the LTV A_d r-blocks (tests)."""
+    w = math.sqrt(mu_m3_s2 / float(np.dot(r_m, r_m)) ** 1.5)
+    return math.cos(w * dt_s), math.sin(w * dt_s) / w

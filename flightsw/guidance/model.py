@@ -1,0 +1,136 @@
+"""The scaled discrete model shared by both transcriptions (sparse and condensed).
+
+From :class:`~flightsw.guidance.problem.ProblemData` it computes, in place:
+the discretisation (A_k, B_k, c_k, eqs. 4.26/4.27), the units (:mod:`scaling`), the scaled
+dynamics ``xs_k+1 = Ahat_k xs_k + Bhat_k us_k + chat_k`` and the coefficients of every
+constraint row in scaled variables:
+
+* slack bounds, first order (eq. 4.16): ``sigmas_j + beta1_k zs_i >= gamma1_k`` and
+  ``sigmas_j + beta2_k zs_i <= gamma2_k`` with ``beta = mu Z / ACC`` and
+  ``gamma = mu (1 + z_(1,2)(t_i) - ln m0) / ACC``; (j, i) = (k, k) for slack_node "start",
+  (k-1, k) for "end" (Table 4.4);
+* mass bounds (eq. 4.20) ``zlo_k <= zs_k <= zhi_k`` on nodes 1..N, dry-mass floor
+  ``zs_N >= zdry``;
+* glide slope (eq. 4.66) ``||rs_xy,k|| <= cot(alpha) rs_z,k`` on nodes 1..N (apex = target);
+* pointing (eq. 4.71) ``cos(theta) sigmas_k - n_k . taus_k <= 0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flightsw.guidance.discretisation import NU, NX, Discretisation
+from flightsw.guidance.problem import Array, ProblemData, ProblemStructure, SlackNode
+from flightsw.guidance.scaling import Scaling
+
+#: structural non-zeros of A_k (rows, cols): r<-r, r<-v, v<-r (LTV only), v<-v, z<-z
+_A_BASE = [(i, i) for i in range(7)] + [(i, 3 + i) for i in range(3)]
+_A_LTV = [(3 + i, i) for i in range(3)]
+#: structural non-zeros of B_k: r<-tau, v<-tau, z<-sigma
+B_PATTERN = tuple(zip(*([(i, i) for i in range(3)] + [(3 + i, i) for i in range(3)] + [(6, 3)]), strict=True))
+
+
+def a_pattern(structure: ProblemStructure) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Row and column indices of the structural non-zeros of A_k for a gravity model."""
+    from flightsw.guidance.problem import GravityModel
+
+    entries = _A_BASE + (_A_LTV if structure.gravity is GravityModel.LTV else [])
+    entries = sorted(entries)
+    return tuple(e[0] for e in entries), tuple(e[1] for e in entries)
+
+
+class ScaledModel:
+    """All per-solve numbers in scaled units; arrays allocated once for N nodes."""
+
+    def __init__(self, structure: ProblemStructure) -> None:
+        n = structure.n_steps
+        self.structure = structure
+        self.n_steps = n
+        self.disc = Discretisation(n)
+        self.scaling: Scaling | None = None
+        self.Ahat = np.zeros((n, NX, NX))
+        self.Bhat = np.zeros((n, NX, NU))
+        self.chat = np.zeros((n, NX))
+        self.x0s = np.zeros(NX)
+        self.xfs = np.zeros(6)  # scaled target [rs_N, vs_N]
+        self.dts = 0.0  # dt / T
+        if structure.slack_node is SlackNode.START:
+            self.slack_sigma = np.arange(0, n)
+            self.slack_z = np.arange(0, n)
+        else:
+            self.slack_sigma = np.arange(0, n)
+            self.slack_z = np.arange(1, n + 1)
+        self.beta1 = np.zeros(n)
+        self.gamma1 = np.zeros(n)
+        self.beta2 = np.zeros(n)
+        self.gamma2 = np.zeros(n)
+        self.zs_hi = np.zeros(n)  # nodes 1..N
+        self.zs_lo = np.zeros(n)
+        self.zs_dry = 0.0
+        self.cot_glide = 0.0
+        self.cos_point = -1.0
+        self.axes = np.zeros((n, 3))
+        self._t = np.zeros(n + 1)
+
+    def fill(self, data: ProblemData) -> None:
+        """Refill every array from ``data`` (same shapes, same buffers)."""
+        if data.structure != self.structure:
+            raise ValueError("data was made for a different problem structure")
+        self.disc.fill(data)
+        if self.scaling is None:
+            self.scaling = Scaling.for_problem(data)
+        else:
+            self.scaling.update(data)
+        sc = self.scaling
+        dx, du, ox = sc.dx, sc.du, sc.ox
+        d = self.disc
+        np.multiply(d.A, dx[None, None, :] / dx[None, :, None], out=self.Ahat)
+        np.multiply(d.B, du[None, None, :] / dx[None, :, None], out=self.Bhat)
+        # chat = (A ox + c - ox) / dx
+        np.einsum("kij,j->ki", d.A, ox, out=self.chat)
+        self.chat += d.c
+        self.chat -= ox
+        self.chat /= dx
+        x0 = np.empty(NX)
+        x0[0:3], x0[3:6], x0[6] = data.r0_m, data.v0_m_s, data.z0
+        self.x0s[:] = (x0 - ox) / dx
+        self.xfs[0:3] = (data.rf_m - ox[0:3]) / dx[0:3]
+        self.xfs[3:6] = data.vf_m_s / dx[3:6]
+        self.dts = data.dt_s / sc.time_s
+
+        t = data.t_nodes_s(out=self._t)
+        acc, Z, z0 = sc.accel_m_s2, sc.z_unit, data.z0
+        ti = t[self.slack_z]
+        z1, z2, mu1, mu2 = data.z_bounds(ti)
+        self.beta1[:] = mu1 * Z / acc
+        self.gamma1[:] = mu1 * (1.0 + z1 - z0) / acc
+        self.beta2[:] = mu2 * Z / acc
+        self.gamma2[:] = mu2 * (1.0 + z2 - z0) / acc
+        s = self.structure
+        if s.mass_bounds:
+            z1n, z2n, _, _ = data.z_bounds(t[1:])
+            self.zs_hi[:] = (z1n - z0) / Z
+            self.zs_lo[:] = (z2n - z0) / Z
+        if s.dry_mass_floor:
+            self.zs_dry = (math.log(data.dry_mass_kg) - z0) / Z
+        if s.glide_slope:
+            self.cot_glide = 1.0 / math.tan(data.glide_slope_rad)
+        if s.pointing:
+            self.cos_point = math.cos(data.pointing_max_rad)
+            self.axes[:] = data.pointing_axes
+
+    def unscale(self, xs: Array, us: Array, x_out: Array, u_out: Array) -> None:
+        """SI states (N+1, 7) and controls (N, 4) from scaled ones."""
+        sc = self.scaling
+        np.multiply(xs, sc.dx, out=x_out)
+        x_out += sc.ox
+        np.multiply(us, sc.du, out=u_out)
+
+    def simulate_scaled(self, us: Array, out: Array) -> Array:
+        """Scaled states xs_0..xs_N through the scaled dynamics from x0s."""
+        out[0] = self.x0s
+        for k in range(self.n_steps):
+            out[k + 1] = self.Ahat[k] @ out[k] + self.Bhat[k] @ us[k] + self.chat[k]
+        return out

@@ -1,0 +1,151 @@
+"""One guidance solve: input gate, in-place refill, backend call, unscaling, check.
+
+:class:`GuidanceSolver` is built once per problem structure (the layout and every buffer
+are allocated there) and solves any number of :class:`ProblemData` of that structure.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flightsw.errors import ConfigError
+from flightsw.guidance.backends import Backend, make_backend
+from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, check_solution
+from flightsw.guidance.discretisation import NU, NX
+from flightsw.guidance.problem import Array, ProblemData, ProblemStructure
+from flightsw.guidance.status import SolveStatus
+
+FORMULATIONS = ("sparse", "condensed")
+
+
+def make_transcription(structure: ProblemStructure, formulation: str = "sparse"):
+    """The sparse or the condensed (Table 4.8) transcription of ``structure``."""
+    if formulation == "sparse":
+        from flightsw.guidance.sparse import SparseTranscription
+
+        return SparseTranscription(structure)
+    if formulation == "condensed":
+        from flightsw.guidance.condensed import CondensedTranscription
+
+        return CondensedTranscription(structure)
+    raise ConfigError(
+        f"unknown formulation {formulation!r}; allowed: {', '.join(FORMULATIONS)}",
+        key="formulation",
+    )
+
+
+@dataclass
+class Trajectory:
+    """A planned trajectory at the nodes t_k = k dt, in the problem's frame (SI).
+
+    ``t_s`` (N+1) [s]; ``r_m`` (N+1, 3) [m]; ``v_m_s`` (N+1, 3) [m/s]; ``mass_kg`` (N+1)
+    [kg] (= e^z); ``tau_m_s2`` (N, 3) thrust acceleration T/m held on [t_k, t_k+1)
+    [m/s^2]; ``sigma_m_s2`` (N) its slack bound (eq. 4.10) [m/s^2]; ``thrust_N`` (N, 3)
+    = tau_k m_k, the thrust at the start of each interval [N]. ``frame`` is "I", "L" or "P".
+    """
+
+    t_s: Array
+    r_m: Array
+    v_m_s: Array
+    mass_kg: Array
+    tau_m_s2: Array
+    sigma_m_s2: Array
+    thrust_N: Array
+    frame: str = "P"
+
+    @property
+    def fuel_kg(self) -> float:
+        return float(self.mass_kg[0] - self.mass_kg[-1])
+
+
+@dataclass
+class PassResult:
+    """Result of one solve: status, cost (delta-v [m/s]), solver diagnostics, check."""
+
+    status: SolveStatus
+    cost_m_s: float = math.nan
+    iterations: int = 0
+    solve_time_s: float = 0.0
+    raw_status: str = ""
+    check: CheckReport | None = None
+    message: str = ""
+    trajectory: Trajectory | None = None
+
+
+@dataclass
+class GuidanceSolver:
+    """A fixed-size transcription plus a backend, with every output buffer preallocated."""
+
+    structure: ProblemStructure
+    formulation: str = "sparse"
+    solver: str = "ecos"
+    check_tolerance: float = CHECK_TOLERANCE
+    backend: Backend | None = None
+    transcription: object = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.transcription = make_transcription(self.structure, self.formulation)
+        if self.backend is None:
+            self.backend = make_backend(self.solver)
+        n = self.structure.n_steps
+        self._xs = np.zeros((n + 1, NX))
+        self._us = np.zeros((n, NU))
+        self._x = np.zeros((n + 1, NX))
+        self._u = np.zeros((n, NU))
+
+    @property
+    def model(self):
+        return self.transcription.model
+
+    def solve(self, data: ProblemData) -> PassResult:
+        """Solve once. Bad input returns INPUT_REJECTED before any solver call."""
+        why = data.validate()
+        if why is not None:
+            return PassResult(SolveStatus.INPUT_REJECTED, message=why)
+        try:
+            self.transcription.fill(data)
+        except ConfigError as exc:
+            return PassResult(SolveStatus.INPUT_REJECTED, message=str(exc))
+        if not self.transcription.layout.all_finite():
+            return PassResult(SolveStatus.INPUT_REJECTED, message="non-finite conic data")
+        t0 = time.perf_counter()
+        res = self.backend.solve(self.transcription)
+        wall = time.perf_counter() - t0
+        out = PassResult(
+            res.status,
+            iterations=res.iterations,
+            solve_time_s=res.solve_time_s if res.solve_time_s > 0 else wall,
+            raw_status=res.raw_status,
+        )
+        if not res.status.usable:
+            return out
+        self.transcription.extract(res.x, self._xs, self._us)
+        self.model.unscale(self._xs, self._us, self._x, self._u)
+        out.check = check_solution(
+            data, self.model.disc, self._x, self._u, tolerance=self.check_tolerance
+        )
+        if not out.check.ok:
+            name, val = out.check.worst
+            out.status = SolveStatus.NUMERIC
+            out.message = f"solver reported {res.raw_status} but the check failed: {name} = {val:.3g}"
+        out.cost_m_s = data.dt_s * float(np.sum(self._u[:, 3]))
+        out.trajectory = self._trajectory(data)
+        return out
+
+    def _trajectory(self, data: ProblemData) -> Trajectory:
+        x, u = self._x, self._u
+        mass = np.exp(x[:, 6])
+        return Trajectory(
+            t_s=data.t_nodes_s(),
+            r_m=x[:, 0:3].copy(),
+            v_m_s=x[:, 3:6].copy(),
+            mass_kg=mass,
+            tau_m_s2=u[:, 0:3].copy(),
+            sigma_m_s2=u[:, 3].copy(),
+            thrust_N=u[:, 0:3] * mass[:-1, None],
+            frame=data.frame,
+        )
