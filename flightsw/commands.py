@@ -32,6 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     show.add_argument("--json", action="store_true", help="print one JSON object")
     show.set_defaults(func=cmd_scenario_show)
 
+    from flightsw.guidance import cli as guidance_cli  # noqa: PLC0415
+
+    guidance_cli.register(sub)
+
 
 def _parse_fuel(text: str) -> list[float]:
     from flightsw.errors import ConfigError

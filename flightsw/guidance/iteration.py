@@ -1,0 +1,116 @@
+"""Successive passes for spherical gravity and sensor pointing (thesis 4.2.2, 4.2.3).
+
+Pass 1 uses the nominal of the data as given (the thesis: the initial position at every
+node). After each pass the caller's ``update`` refreshes the nominal from the solution
+(LTV A_c(r_k), eq. 4.77; time-variant g(r_k), eq. 4.84; pointing axes, eq. 4.73) and the
+next pass solves again, until ``|cost_j - cost_j-1| < cost_tolerance_m_s`` (Table 4.7:
+1 mm/s for the MBP; 1 m/s suffices for the AP) or ``max_passes``.
+
+Loose-to-tight pointing (4.2.2): the first pass has no attitude constraint (theta = 180 deg:
+``n . tau >= -sigma`` is implied by ``||tau|| <= sigma``, so the layout stays the same);
+then theta goes linearly from ``start_deg`` to its final value over ``steps`` passes, each
+with the axes of the previous trajectory. Convergence is declared only at the final theta.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from flightsw.guidance.problem import ProblemData
+from flightsw.guidance.solver import GuidanceSolver, PassResult, Trajectory
+from flightsw.guidance.status import SolveStatus
+
+
+@dataclass(frozen=True)
+class PointingSchedule:
+    """theta per pass [rad]: pi (off), then linear from start to final over ``steps``."""
+
+    final_rad: float
+    start_rad: float = math.radians(90.0)
+    steps: int = 3
+
+    def theta_rad(self, pass_index: int) -> float:
+        """theta for pass ``pass_index`` (0-based)."""
+        if pass_index == 0:
+            return math.pi
+        start = max(self.start_rad, self.final_rad)
+        if self.steps <= 1 or pass_index >= self.steps:
+            return self.final_rad
+        f = (pass_index - 1) / (self.steps - 1)
+        return start + f * (self.final_rad - start)
+
+    def is_final(self, pass_index: int) -> bool:
+        return self.theta_rad(pass_index) == self.final_rad
+
+
+@dataclass
+class IterationResult:
+    """All passes of one phase; ``final`` is the last pass, ``converged`` its criterion."""
+
+    passes: list[PassResult] = field(default_factory=list)
+    converged: bool = False
+
+    @property
+    def final(self) -> PassResult:
+        return self.passes[-1]
+
+    @property
+    def status(self) -> SolveStatus:
+        return self.final.status
+
+    @property
+    def trajectory(self) -> Trajectory | None:
+        return self.final.trajectory
+
+    @property
+    def costs_m_s(self) -> list[float]:
+        return [p.cost_m_s for p in self.passes]
+
+    @property
+    def solve_time_s(self) -> float:
+        """Solver time summed over every pass [s]."""
+        return sum(p.solve_time_s for p in self.passes)
+
+    @property
+    def solver_iterations(self) -> int:
+        return sum(p.iterations for p in self.passes)
+
+
+UpdateFn = Callable[[ProblemData, Trajectory], None]
+
+
+def solve_successive(
+    solver: GuidanceSolver,
+    data: ProblemData,
+    update: UpdateFn | None,
+    *,
+    cost_tolerance_m_s: float,
+    max_passes: int,
+    pointing: PointingSchedule | None = None,
+) -> IterationResult:
+    """Solve, refresh the nominal with ``update``, repeat until the cost settles.
+
+    ``update(data, trajectory)`` writes the new nominal into ``data`` in place. With
+    ``update=None`` and no pointing schedule one pass is made. ``data`` is modified.
+    """
+    out = IterationResult()
+    for j in range(max_passes):
+        if pointing is not None:
+            data.pointing_max_rad = pointing.theta_rad(j)
+        res = solver.solve(data)
+        out.passes.append(res)
+        if not res.status.usable:
+            return out
+        final_theta = pointing is None or pointing.is_final(j)
+        if update is None and pointing is None:
+            out.converged = True
+            return out
+        if j > 0 and final_theta:
+            if abs(res.cost_m_s - out.passes[-2].cost_m_s) < cost_tolerance_m_s:
+                out.converged = True
+                return out
+        if update is not None:
+            update(data, res.trajectory)
+    return out

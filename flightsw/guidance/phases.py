@@ -1,0 +1,207 @@
+"""Mission phases (thesis 4.4): the MBP in the inertial frame and the AP in the site frame.
+
+* MBP, PDI -> AG: frame I, linear time-variant system (eq. 4.77), no glide slope. The target
+  is where the AG (fixed in L) will be at t_f, with the AG's own inertial velocity added
+  (ch. 6, Lunar Rotation). Nominal: PDI position at every node on pass 1, then the previous
+  solution; stop when |change of cost| < ``cost_tolerance_m_s`` (Table 4.7: 1 mm/s).
+* AP, AG -> TG: frame L, time-variant gravity g(r_k) (eq. 4.84; point mass, rotated into L),
+  glide slope about the TG (eq. 4.66), sensor pointing (eq. 4.73) with the loose-to-tight
+  iteration of 4.2.2; stop at 1 m/s (4.2.3).
+
+Both use the guidance share of the engine (95 % of T_max, 7.2.1) and a dry-mass floor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flightsw.attitude.frames import SiteFrame
+from flightsw.guidance.discretisation import gravity_point_mass
+from flightsw.guidance.iteration import IterationResult, PointingSchedule, solve_successive
+from flightsw.guidance.problem import Array, GravityModel, ProblemData, ProblemStructure
+from flightsw.guidance.solver import GuidanceSolver, Trajectory
+from flightsw.guidance.status import SolveStatus
+from flightsw.mission.geometry import gate_state_I, pdi_state_I, site_frame
+from flightsw.mission.scenario import PhaseGuidanceConfig, Scenario
+from flightsw.vehicle.engine import EngineLimits
+
+
+def _steps(tf_s: float, dt_s: float) -> int:
+    return round(tf_s / dt_s)
+
+
+def sensor_pointing_axes(r_L_m: Array, gamma_rad: float, out: Array | None = None) -> Array:
+    """Thrust axes n_k that point the landing sensor at the site (eq. 4.73).
+
+    ``n = R_z(-tau) R_y(-gamma) R_z(tau) r_hat`` with r_hat the unit line of sight from the
+    site to the spacecraft (L frame), tau its azimuth and R_z, R_y the frame rotations of
+    the thesis's convention (eq. 3.7). Worked out, n keeps the azimuth of r_hat and has
+    elevation ``el - gamma``. Directly above the site the azimuth is taken as 0.
+    """
+    r = np.asarray(r_L_m, dtype=float)
+    out = np.empty_like(r) if out is None else out
+    rho = np.hypot(r[:, 0], r[:, 1])
+    el = np.arctan2(r[:, 2], rho) - gamma_rad
+    az = np.arctan2(r[:, 1], r[:, 0])
+    out[:, 0] = np.cos(el) * np.cos(az)
+    out[:, 1] = np.cos(el) * np.sin(az)
+    out[:, 2] = np.sin(el)
+    return out
+
+
+def _rz(angle: float) -> Array:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(angle: float) -> Array:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def sensor_axis_by_rotations(r_L_m: Array, gamma_rad: float) -> Array:
+    """Eq. 4.73 literally for one position (tests compare it with the closed form)."""
+    r = np.asarray(r_L_m, dtype=float)
+    tau = math.atan2(r[1], r[0])
+    return _rz(-tau) @ _ry(-gamma_rad) @ _rz(tau) @ (r / np.linalg.norm(r))
+
+
+@dataclass
+class PhaseProblem:
+    """A phase ready to solve: structure, data (refilled per pass) and the nominal update."""
+
+    name: str
+    structure: ProblemStructure
+    data: ProblemData
+    config: PhaseGuidanceConfig
+    frame: SiteFrame
+
+    def update(self, data: ProblemData, traj: Trajectory) -> None:
+        """New nominal from the last trajectory (positions at t_0..t_N-1)."""
+        r = traj.r_m[:-1]
+        if self.structure.gravity is GravityModel.LTV:
+            data.r_nominal_m[:] = r
+            if self.structure.pointing:
+                data.pointing_axes[:] = r / np.linalg.norm(r, axis=1)[:, None]
+        else:
+            data.g_m_s2[:] = gravity_L(self.frame, data.mu_m3_s2, r)
+            if self.structure.pointing:
+                sensor_pointing_axes(r, math.radians(self.config.sensor_offset_deg),
+                                     out=data.pointing_axes)
+
+    def schedule(self) -> PointingSchedule | None:
+        if not self.structure.pointing:
+            return None
+        c = self.config
+        return PointingSchedule(
+            final_rad=math.radians(c.pointing_max_deg),
+            start_rad=math.radians(c.pointing_start_deg),
+            steps=c.pointing_steps,
+        )
+
+    def solve(self, formulation: str = "sparse", solver: str = "ecos") -> IterationResult:
+        """All passes of this phase with a freshly built solver."""
+        gs = GuidanceSolver(self.structure, formulation=formulation, solver=solver)
+        return self.solve_with(gs)
+
+    def solve_with(self, gs: GuidanceSolver) -> IterationResult:
+        return solve_successive(
+            gs,
+            self.data,
+            self.update,
+            cost_tolerance_m_s=self.config.cost_tolerance_m_s,
+            max_passes=self.config.max_passes,
+            pointing=self.schedule(),
+        )
+
+
+def gravity_L(frame: SiteFrame, mu_m3_s2: float, r_L_m: Array) -> Array:
+    """Point-mass gravity at site-frame positions, expressed in L [m/s^2] (eq. 4.84)."""
+    r_C = np.asarray(r_L_m) @ frame.R_LC + frame.r_site_C  # R_LC^T r_L + r_site
+    return gravity_point_mass(mu_m3_s2, r_C) @ frame.R_LC.T
+
+
+def mbp_problem(sc: Scenario, *, dt_s: float | None = None,
+                taylor_order: int | None = None) -> PhaseProblem:
+    """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target."""
+    cfg = sc.guidance.mbp
+    dt = cfg.dt_s if dt_s is None else dt_s
+    tf = sc.approach_gate.time_of_flight_s
+    order = cfg.taylor_order if taylor_order is None else taylor_order
+    st = ProblemStructure(
+        n_steps=_steps(tf, dt),
+        gravity=GravityModel.LTV,
+        glide_slope=False,
+        pointing=cfg.pointing_max_deg is not None,
+        dry_mass_floor=True,
+        taylor_order=order,
+    )
+    eng = EngineLimits.from_config(sc.vehicle.engine)
+    r0, v0 = pdi_state_I(sc)
+    rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=True)
+    data = ProblemData(
+        st, dt_s=tf / st.n_steps, r0_m=r0, v0_m_s=v0, m0_kg=sc.vehicle.wet_mass_kg,
+        rf_m=rf, vf_m_s=vf, thrust_min_N=eng.thrust_min_N,
+        thrust_max_N=eng.guidance_thrust_max_N, isp_s=eng.isp_s, g0_m_s2=eng.g0_m_s2,
+        mu_m3_s2=sc.moon.gm_m3_s2, r_nominal_m=r0, dry_mass_kg=sc.vehicle.dry_mass_kg,
+        pointing_axes=r0 / np.linalg.norm(r0), frame="I",
+    )
+    return PhaseProblem("mbp", st, data, cfg, site_frame(sc))
+
+
+def ap_problem(sc: Scenario, m0_kg: float, *, dt_s: float | None = None) -> PhaseProblem:
+    """The AP (AG -> TG) in frame L with time-variant g, glide slope and sensor pointing."""
+    cfg = sc.guidance.ap
+    dt = cfg.dt_s if dt_s is None else dt_s
+    tf = sc.terminal_gate.time_of_flight_s
+    st = ProblemStructure(
+        n_steps=_steps(tf, dt),
+        gravity=GravityModel.TIME_VARIANT,
+        glide_slope=cfg.glide_slope_deg is not None,
+        pointing=cfg.pointing_max_deg is not None,
+        dry_mass_floor=True,
+        taylor_order=cfg.taylor_order,
+    )
+    eng = EngineLimits.from_config(sc.vehicle.engine)
+    frame = site_frame(sc)
+    r0 = np.asarray(sc.approach_gate.r_L_m, dtype=float)
+    g0 = gravity_L(frame, sc.moon.gm_m3_s2, r0[None, :])[0]
+    gamma = math.radians(cfg.sensor_offset_deg)
+    data = ProblemData(
+        st, dt_s=tf / st.n_steps, r0_m=r0, v0_m_s=sc.approach_gate.v_L_m_s, m0_kg=m0_kg,
+        rf_m=sc.terminal_gate.r_L_m, vf_m_s=sc.terminal_gate.v_L_m_s,
+        thrust_min_N=eng.thrust_min_N, thrust_max_N=eng.guidance_thrust_max_N,
+        isp_s=eng.isp_s, g0_m_s2=eng.g0_m_s2, g_m_s2=g0, mu_m3_s2=sc.moon.gm_m3_s2,
+        glide_slope_rad=math.radians(cfg.glide_slope_deg or 45.0),
+        pointing_axes=sensor_pointing_axes(r0[None, :], gamma)[0],
+        pointing_max_rad=math.radians(cfg.pointing_max_deg or 180.0),
+        dry_mass_kg=sc.vehicle.dry_mass_kg, frame="L",
+    )
+    return PhaseProblem("ap", st, data, cfg, frame)
+
+
+@dataclass
+class MissionPlan:
+    """MBP and AP results; the AP starts with the MBP's final mass."""
+
+    mbp: IterationResult
+    ap: IterationResult | None
+
+    @property
+    def status(self) -> SolveStatus:
+        if not self.mbp.status.usable or self.ap is None:
+            return self.mbp.status
+        return max(self.mbp.status, self.ap.status)
+
+
+def solve_mission(sc: Scenario, formulation: str = "sparse", solver: str = "ecos") -> MissionPlan:
+    """Solve the MBP, then the AP from the MBP's final mass."""
+    mbp = mbp_problem(sc).solve(formulation, solver)
+    if not mbp.status.usable:
+        return MissionPlan(mbp, None)
+    m_ag = float(mbp.trajectory.mass_kg[-1])
+    ap = ap_problem(sc, m_ag).solve(formulation, solver)
+    return MissionPlan(mbp, ap)
