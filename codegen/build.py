@@ -2,7 +2,9 @@
 
 Pipeline for one (problem spec, solver):
 
-1. *definition hash* = SHA-256 over the canonical spec JSON, the solver, the source of
+1. *definition hash* = SHA-256 over the canonical structure JSON
+   (:func:`flightsw.guidance.generated_layout.structure_dict`: N and the options; not dt,
+   which only enters parameter values), the solver, the source of
    ``codegen.problems`` and ``flightsw.guidance.generated_layout``, this module's patch
    set and the versions of cvxpy/cvxpygen/solver packages. The artefact lives in
    ``<cache>/<module name>/`` with module name ``cpg_<solver>_<hash[:16]>``; the cache is
@@ -45,7 +47,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from flightsw.guidance.generated_layout import ProblemSpec
+from flightsw.guidance.generated_layout import structure_dict, structure_from_dict
+from flightsw.guidance.problem import ProblemStructure
 
 SOLVERS = ("ecos", "qoco", "qocogen", "clarabel")
 _CVXPYGEN_NAME = {"ecos": "ECOS", "qoco": "QOCO", "qocogen": "QOCOGEN", "clarabel": "CLARABEL"}
@@ -109,10 +112,10 @@ def _source_text_digest() -> str:
     return h.hexdigest()
 
 
-def definition_hash(spec: ProblemSpec, solver: str) -> str:
-    """SHA-256 identifying the generated artefact (spec, solver, sources, versions)."""
+def definition_hash(structure: ProblemStructure, solver: str) -> str:
+    """SHA-256 identifying the generated artefact (structure, solver, sources, versions)."""
     payload = {
-        "spec": spec.to_dict(),
+        "structure": structure_dict(structure),
         "solver": solver,
         "sources": _source_text_digest(),
         "patch_version": PATCH_VERSION,
@@ -123,9 +126,9 @@ def definition_hash(spec: ProblemSpec, solver: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def module_name_for(spec: ProblemSpec, solver: str) -> str:
+def module_name_for(structure: ProblemStructure, solver: str) -> str:
     """Importable package name of the artefact (valid Python/C identifier)."""
-    return f"cpg_{solver}_{definition_hash(spec, solver)[:16]}"
+    return f"cpg_{solver}_{definition_hash(structure, solver)[:16]}"
 
 
 # -- tool checks ---------------------------------------------------------------------------
@@ -284,27 +287,29 @@ def static_sections(binary: Path) -> dict[str, int]:
 
 
 # -- worker (subprocess) -------------------------------------------------------------------
-def _worker(spec_json: str, solver: str, code_dir_name: str, tag: str) -> None:
+def _worker(structure_json: str, solver: str, code_dir_name: str, tag: str) -> None:
     """Run cvxpygen in this process (cwd = staging dir); exits non-zero on failure."""
     import cvxpygen.cpg as cpg
 
     from codegen.problems import build_problem
 
-    spec = ProblemSpec.from_dict(json.loads(spec_json))
-    gp = build_problem(spec)
+    structure = structure_from_dict(json.loads(structure_json))
+    gp = build_problem(structure)
     print("PINPOINT-STAGE generate", flush=True)
     cpg.generate_code(gp.problem, code_dir=code_dir_name, solver=_CVXPYGEN_NAME[solver],
                       prefix="", wrapper=False)
     print("PINPOINT-STAGE generated", flush=True)
 
 
-def generate_sources(spec: ProblemSpec, solver: str, dest: Path, *, log: Path | None = None) -> float:
+def generate_sources(
+    structure: ProblemStructure, solver: str, dest: Path, *, log: Path | None = None
+) -> float:
     """Generate + normalise (+ patch) the sources into ``dest`` (replaced); returns seconds."""
     name = dest.name
     dest.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".stage-") as stage:
-        cmd = [sys.executable, "-m", "codegen.build", "--worker", json.dumps(spec.to_dict()),
+        cmd = [sys.executable, "-m", "codegen.build", "--worker", json.dumps(structure_dict(structure)),
                solver, name, name]
         with open(log or os.devnull, "a") as fh:
             res = subprocess.run(cmd, cwd=stage, stdout=fh, stderr=subprocess.STDOUT, check=False)
@@ -345,20 +350,26 @@ def _progress(msg: str, enabled: bool) -> None:
 
 
 def build(
-    spec: ProblemSpec,
+    structure: ProblemStructure,
     solver: str,
     *,
+    dt_s: float | None = None,
+    phase: str = "standalone",
     out: str | Path | None = None,
     progress: bool = True,
     force: bool = False,
     on_stage: Callable[[str], None] | None = None,
 ) -> Artifact:
-    """Generate and compile (or reuse) the solver for ``spec``; returns the artefact."""
+    """Generate and compile (or reuse) the solver for ``structure``; returns the artefact.
+
+    ``dt_s`` and ``phase`` are recorded in the manifest (the artefact serves any dt with
+    the same structure, because the discretised dynamics are parameters).
+    """
     solver = solver.lower()
     if solver not in SOLVERS:
         raise BuildError(f"unknown solver {solver!r}; allowed: {', '.join(SOLVERS)}")
     root = cache_root(out)
-    digest = definition_hash(spec, solver)
+    digest = definition_hash(structure, solver)
     name = f"cpg_{solver}_{digest[:16]}"
     art_dir = root / name
     mpath = art_dir / MANIFEST
@@ -371,11 +382,12 @@ def build(
     root.mkdir(parents=True, exist_ok=True)
     log = root / f"{name}.build.log"
     log.write_text("")
-    _progress(f"generating {solver} solver for {spec.phase} N={spec.n_steps} dt={spec.dt_s:g} s "
-              f"-> {art_dir}", progress)
+    dt_text = "" if dt_s is None else f" dt={dt_s:g} s"
+    _progress(f"generating {solver} solver for {phase} N={structure.n_steps}{dt_text} -> {art_dir}",
+              progress)
     if on_stage:
         on_stage("generate")
-    t_gen = generate_sources(spec, solver, art_dir, log=log)
+    t_gen = generate_sources(structure, solver, art_dir, log=log)
     src_sha, src_bytes = source_digest(art_dir)
     _progress(f"generated {src_bytes / 1e6:.2f} MB of C in {t_gen:.1f} s; compiling "
               "(this takes tens of seconds)", progress)
@@ -389,10 +401,10 @@ def build(
         "definition_hash": digest,
         "module": name,
         "solver": solver,
-        "phase": spec.phase,
-        "N": spec.n_steps,
-        "dt_s": spec.dt_s,
-        "spec": spec.to_dict(),
+        "phase": phase,
+        "N": structure.n_steps,
+        "dt_s": dt_s,
+        "structure": structure_dict(structure),
         "versions": package_versions(),
         "source_sha256": src_sha,
         "source_bytes": src_bytes,

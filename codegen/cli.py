@@ -1,10 +1,162 @@
-"""Command-line commands owned by ``codegen`` (registered into ``pinpoint``)."""
+"""Command-line commands owned by ``codegen`` (registered into ``pinpoint``).
+
+* ``pinpoint codegen build [--phase mbp|ap|standalone] [FILE] [--dt S]
+  [--solver ecos|qoco|qocogen|clarabel] [--out DIR] [--force] [--json]``: generate and
+  compile (or reuse) the C solver for a phase; FILE is a mission scenario (mbp/ap, default:
+  the shipped reference mission) or a standalone ``[guidance]`` TOML (default: the Mars case
+  of thesis Table 5.1). Prints the manifest. A missing toolchain is one sentence, exit 1.
+* ``pinpoint bench codegen``: the table of :mod:`codegen.bench`.
+
+Registering also makes the ``generated-ecos``/``generated-qoco``/``generated-qocogen``
+backends available to ``pinpoint guidance solve --solver ...``: they build or reuse the
+artefact for each problem structure on first use (progress on stderr).
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from flightsw.errors import ConfigError
+
+EXIT_OK, EXIT_FAILURE = 0, 1
+PHASES = ("standalone", "mbp", "ap")
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Register the codegen commands (none yet)."""
-    return None
+def _group(sub: argparse._SubParsersAction, name: str, help_text: str) -> argparse._SubParsersAction:
+    """The sub-command group ``name`` (created once, shared with other packages)."""
+    parser = sub.choices.get(name)
+    if parser is None:
+        parser = sub.add_parser(name, help=help_text)
+        inner = parser.add_subparsers(dest=f"{name}_command", metavar="ACTION")
+        inner.required = True
+        return inner
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action
+    raise RuntimeError(f"command {name!r} exists without sub-commands")
+
+
+def _build_on_demand(structure, solver: str) -> Path:  # type: ignore[no-untyped-def]
+    """Locator for the generated backends: build (or reuse) into the default cache."""
+    from codegen.build import BuildError, build
+
+    try:
+        return build(structure, solver, progress=True).directory
+    except BuildError as exc:
+        raise ConfigError(str(exc), key="solver") from None
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``codegen build`` and ``bench codegen``; register the generated backends."""
+    try:
+        from flightsw.guidance import generated_backend
+
+        generated_backend.register(_build_on_demand)
+    except ImportError:  # flightsw.guidance not importable: commands still work
+        pass
+    from codegen.build import SOLVERS
+
+    g = _group(sub, "codegen", "generated C solvers (cvxpygen: ECOS, QOCO)")
+    b = g.add_parser("build", help="generate and compile (or reuse) a guidance solver")
+    b.add_argument("file", nargs="?", default=None,
+                   help="scenario TOML (mbp/ap) or standalone [guidance] TOML (standalone)")
+    b.add_argument("--phase", choices=PHASES, default="standalone")
+    b.add_argument("--dt", type=float, default=None, help="node spacing [s] (default: file's)")
+    b.add_argument("--solver", choices=SOLVERS, default="ecos")
+    b.add_argument("--out", default=None, help="cache directory (default ~/.cache/pinpoint/codegen)")
+    b.add_argument("--force", action="store_true", help="rebuild even if cached")
+    b.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    b.set_defaults(func=cmd_build)
+
+    bench = _group(sub, "bench", "timing and memory benchmarks")
+    bc = bench.add_parser("codegen", help="generated vs Python-level solvers per dt")
+    bc.add_argument("--scenario", default=None, help="scenario TOML (default: reference)")
+    bc.add_argument("--mbp-dt", default="5,1", help="MBP node spacings [s]")
+    bc.add_argument("--ap-dt", default="1,0.1", help="AP node spacings [s]")
+    bc.add_argument("--solvers", default="ecos,qoco", help="generated solvers (ecos,qoco,qocogen)")
+    bc.add_argument("--max-nodes", type=int, default=700,
+                    help="skip generated builds above this N (compile time)")
+    bc.add_argument("--repeats", type=int, default=5, help="warm solves per case")
+    bc.add_argument("--out", default=None, help="cache directory")
+    bc.add_argument("--json", action="store_true", help="print one JSON object")
+    bc.set_defaults(func=cmd_bench)
+
+
+def structure_for(phase: str, file: str | None, dt: float | None):  # type: ignore[no-untyped-def]
+    """(structure, data, dt) of a phase from a file (see the module docstring)."""
+    from flightsw.mission.schema import read_toml
+
+    if dt is not None and not (dt > 0.0 and dt < 1e3):
+        raise ConfigError(f"{dt!r} is out of range; allowed (0, 1000) s", key="--dt")
+    if phase == "standalone":
+        from flightsw.guidance.standalone import load_standalone, mars_case_path, standalone_problem
+
+        path = Path(file) if file else mars_case_path()
+        cfg = load_standalone(read_toml(path), file=str(path))
+        if dt is not None:
+            cfg = dataclasses.replace(cfg, dt=dt)
+            cfg._check("guidance")
+        st, data = standalone_problem(cfg)
+        return st, data, data.dt_s
+    from flightsw.guidance.phases import ap_problem, mbp_problem
+    from flightsw.mission.scenario import load_scenario
+
+    sc = load_scenario(file)
+    if phase == "mbp":
+        pp = mbp_problem(sc, dt_s=dt)
+    else:
+        pp = ap_problem(sc, sc.vehicle.wet_mass_kg, dt_s=dt)
+    return pp.structure, pp.data, pp.data.dt_s
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    """``pinpoint codegen build``."""
+    from codegen.build import BuildError, build
+
+    st, _, dt = structure_for(args.phase, args.file, args.dt)
+    try:
+        art = build(st, args.solver, dt_s=dt, phase=args.phase, out=args.out,
+                    force=args.force, progress=not args.json)
+    except BuildError as exc:
+        print(f"pinpoint: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    m = art.manifest
+    if args.json:
+        json.dump({**m, "directory": str(art.directory), "reused": art.reused}, sys.stdout)
+        sys.stdout.write("\n")
+        return EXIT_OK
+    print(f"{'reused' if art.reused else 'built'} {art.directory}")
+    print(f"  solver {m['solver']}, phase {m['phase']}, N = {m['N']}, dt = {dt:g} s, "
+          f"hash {m['definition_hash'][:16]}")
+    print(f"  sources {m['source_bytes'] / 1e6:.2f} MB (sha256 {m['source_sha256'][:12]}), "
+          f"binary {m['binary_bytes'] / 1e6:.2f} MB, static data+bss "
+          f"{m['static_workspace_bytes'] / 1e3:.0f} kB")
+    print(f"  generate {m['generate_s']:.1f} s, compile {m['compile_s']:.1f} s "
+          f"(cvxpygen {m['versions'].get('cvxpygen')}, {m['machine']})")
+    return EXIT_OK
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``pinpoint bench codegen``."""
+    from codegen.bench import parse_list, print_table, run_bench
+
+    rows = run_bench(
+        scenario=args.scenario,
+        mbp_dts=parse_list(args.mbp_dt, "--mbp-dt", float),
+        ap_dts=parse_list(args.ap_dt, "--ap-dt", float),
+        solvers=parse_list(args.solvers, "--solvers", str),
+        max_nodes=args.max_nodes,
+        repeats=args.repeats,
+        out=args.out,
+        progress=not args.json,
+    )
+    if args.json:
+        json.dump({"rows": rows}, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print_table(rows)
+    return EXIT_OK

@@ -1,12 +1,18 @@
-"""DPP-compliant parametrised cvxpy problems equal to the flight (sparse) transcription.
+"""DPP-compliant parametrised cvxpy problems equal to the flight sparse transcription.
 
-The structure (which constraints, N, dt, units) is fixed by a
-:class:`~flightsw.guidance.generated_layout.ProblemSpec`; every value that changes between
-solves is a ``cp.Parameter`` whose name, shape and fill rule come from
-``flightsw.guidance.generated_layout`` (one place, shared with the flight backend).
-Products of two physical parameters are precomputed into one parameter there, so every
-product here is parameter x variable (DPP). Units are the non-dimensional ones of
-:class:`~flightsw.guidance.generated_layout.Scaling`; see that module for the equations.
+For a :class:`~flightsw.guidance.problem.ProblemStructure` (N, gravity model, options) this
+builds the problem of :mod:`flightsw.guidance.sparse` (thesis Tables 4.3-4.5 with the
+states kept as variables, scaled as :mod:`flightsw.guidance.scaling`) with every number
+that changes between solves a ``cp.Parameter``; names, shapes and meaning are those of
+:mod:`flightsw.guidance.generated_layout` (shared with the flight backend). Every product
+is parameter x variable (products of physical parameters are single parameters already),
+so the problem is DPP and cvxpygen accepts it. The phases map to structures as
+
+* standalone: ``gravity = uniform`` (eqs. 4.23, 4.30/4.31), options from the TOML;
+* MBP: ``gravity = ltv`` (eq. 4.77; per-node discretised dynamics are parameters), no
+  glide slope, dry-mass floor;
+* AP: ``gravity = time_variant`` (eq. 4.84; per-node g in ``chat``), glide slope,
+  per-node pointing axis/cos theta (eqs. 4.66, 4.71/4.73), dry-mass floor.
 """
 
 from __future__ import annotations
@@ -18,18 +24,19 @@ import numpy as np
 
 from flightsw.guidance.generated_layout import (
     ParameterFiller,
-    PhysicalInputs,
-    ProblemSpec,
     parameter_shapes,
+    slack_z_nodes,
     variable_shapes,
 )
+from flightsw.guidance.model import ScaledModel
+from flightsw.guidance.problem import ProblemData, ProblemStructure
 
 
 @dataclass
 class GuidanceProblem:
     """A built cvxpy problem with its parameters and variables by C name."""
 
-    spec: ProblemSpec
+    structure: ProblemStructure
     problem: cp.Problem
     params: dict[str, cp.Parameter]
     variables: dict[str, cp.Variable]
@@ -39,77 +46,78 @@ class GuidanceProblem:
         for name, p in self.params.items():
             p.value = filler.shaped(name)
 
-    def set_inputs(self, inp: PhysicalInputs) -> ParameterFiller:
-        """Fill from physical inputs (SI) and set the parameters; returns the filler."""
-        filler = ParameterFiller(self.spec)
-        filler.fill(inp)
+    def set_data(self, data: ProblemData) -> tuple[ScaledModel, ParameterFiller]:
+        """Scale ``data`` with the flight model and set every parameter."""
+        model = ScaledModel(self.structure)
+        model.fill(data)
+        filler = ParameterFiller(self.structure)
+        filler.fill(model)
         self.set_values(filler)
-        return filler
+        return model, filler
+
+    def delta_v_m_s(self, model: ScaledModel) -> float:
+        """Cost of the current solution in m/s (dt sum sigma, eq. 4.33)."""
+        return float(self.problem.value) * model.scaling.speed_m_s
 
 
-def build_problem(spec: ProblemSpec) -> GuidanceProblem:
-    """Build the DPP problem for ``spec`` (thesis Tables 4.3-4.5, sparse form, scaled)."""
-    n, h = spec.n_steps, spec.h
-    params = {name: cp.Parameter(shape, name=name) for name, shape in parameter_shapes(spec).items()}
-    vs = {name: cp.Variable(shape, name=name) for name, shape in variable_shapes(spec).items()}
-    r, v, z, tau, sig = vs["r"], vs["v"], vs["z"], vs["tau"], vs["sigma"]
-    x0, xf = params["x0"], params["xf"]
+def build_problem(structure: ProblemStructure) -> GuidanceProblem:
+    """The DPP problem for ``structure`` (sparse form, scaled; see module docstring)."""
+    st = structure
+    params = {k: cp.Parameter(s, name=k) for k, s in parameter_shapes(st).items()}
+    vs = {k: cp.Variable(s, name=k) for k, s in variable_shapes(st).items()}
+    r, v, z, tau, sig = vs["rs"], vs["vs"], vs["zs"], vs["taus"], vs["sigmas"]
+    P = params
+    x0, xf = P["x0s"], P["xfs"]
     cons: list[cp.Constraint] = [
         r[:, 0] == x0[0:3],
         v[:, 0] == x0[3:6],
         z[0] == x0[6],
-        r[:, n] == xf[0:3],
-        v[:, n] == xf[3:6],
+        r[:, -1] == xf[0:3],
+        v[:, -1] == xf[3:6],
     ]
-    # dynamics (eqs. 4.30/4.31 or the LTV form of 4.77-4.79), all nodes at once
-    acc = tau
-    if spec.gravity == "uniform":
-        acc = tau + cp.reshape(params["grav"], (3, 1), order="F") @ np.ones((1, n))
-    elif spec.gravity == "per_node":
-        acc = tau + params["grav"]
-    if spec.ltv:
-        ad, bd = params["ad"], params["bd"]
-        ones3 = np.ones((3, 1))
-
-        def row(p: cp.Parameter, i: int) -> cp.Expression:
-            return ones3 @ p[i : i + 1, :]
-
-        cons += [
-            r[:, 1:]
-            == cp.multiply(row(ad, 0), r[:, :-1])
-            + cp.multiply(row(ad, 1), v[:, :-1])
-            + cp.multiply(row(bd, 0), acc),
-            v[:, 1:]
-            == cp.multiply(row(ad, 2), r[:, :-1])
-            + cp.multiply(row(ad, 3), v[:, :-1])
-            + cp.multiply(row(bd, 1), acc),
-        ]
-    else:
-        cons += [
-            r[:, 1:] == r[:, :-1] + h * v[:, :-1] + (0.5 * h * h) * acc,
-            v[:, 1:] == v[:, :-1] + h * acc,
-        ]
-    cons.append(z[1:] == z[:-1] - params["zrate"] * sig)
+    ad, ch = P["adiag"], P["chat"]
+    vr = cp.multiply(ad[3:6, :], v[:, :-1]) + cp.multiply(P["bvt"], tau) + ch[3:6, :]
+    if "avr" in P:
+        vr = vr + cp.multiply(P["avr"], r[:, :-1])
+    cons += [
+        r[:, 1:]
+        == cp.multiply(ad[0:3, :], r[:, :-1])
+        + cp.multiply(P["arv"], v[:, :-1])
+        + cp.multiply(P["brt"], tau)
+        + ch[0:3, :],
+        v[:, 1:] == vr,
+        z[1:] == cp.multiply(ad[6, :], z[:-1]) + cp.multiply(P["bzs"], sig) + ch[6, :],
+    ]
     # thrust cone (eq. 4.19)
     cons.append(cp.SOC(sig, tau, axis=0))
-    # slack bounds (eq. 4.16) and optional mass bounds (eq. 4.20) at the paired node
-    zk = z[1:] if spec.slack_node == "end" else z[:-1]
+    # slack bounds (eq. 4.16) at the paired node
+    zk = z[slack_z_nodes(st)]
     cons += [
-        sig + cp.multiply(params["lo_z"], zk) >= params["lo_b"],
-        sig + cp.multiply(params["hi_z"], zk) <= params["hi_b"],
+        sig + cp.multiply(P["beta1"], zk) >= P["gamma1"],
+        sig + cp.multiply(P["beta2"], zk) <= P["gamma2"],
     ]
-    if spec.mass_bounds:
-        cons += [zk >= params["zmin"], zk <= params["zmax"]]
-    if spec.dry_mass:
-        cons.append(z[n] >= params["zdry"])
-    if spec.glide_slope:
-        # ||r_xy - rf_xy|| <= cot(gamma) (r_z - rf_z), nodes 1..N (eq. 4.66)
-        rxy = r[0:2, 1:] - cp.reshape(xf[0:2], (2, 1), order="F") @ np.ones((1, n))
-        cons.append(cp.SOC(params["gs_cot"] * r[2, 1:] - params["gs_off"], rxy, axis=0))
-    if spec.pointing:
-        # n_k . tau_k >= cos(theta_k) sigma_k (eq. 4.71)
-        cons.append(cp.sum(cp.multiply(params["pn"], tau), axis=0) >= cp.multiply(params["pc"], sig))
-    prob = cp.Problem(cp.Minimize(h * cp.sum(sig)), cons)
+    if st.mass_bounds:  # eq. 4.20 on nodes 1..N
+        cons += [z[1:] <= P["zs_hi"], z[1:] >= P["zs_lo"]]
+    if st.dry_mass_floor:
+        cons.append(z[-1] >= P["zs_dry"])
+    if st.glide_slope:  # eq. 4.66 on nodes 1..N, apex at the target (rs = 0)
+        cons.append(cp.SOC(P["cot_glide"] * r[2, 1:], r[0:2, 1:], axis=0))
+    if st.pointing:  # eq. 4.71
+        cons.append(
+            cp.multiply(P["cos_point"], sig) <= cp.sum(cp.multiply(P["axes"], tau), axis=0)
+        )
+    prob = cp.Problem(cp.Minimize(P["dts"] * cp.sum(sig)), cons)
     if not prob.is_dpp():
         raise AssertionError("generated guidance problem is not DPP")
-    return GuidanceProblem(spec=spec, problem=prob, params=params, variables=vs)
+    return GuidanceProblem(structure=st, problem=prob, params=params, variables=vs)
+
+
+def unscaled_solution(gp: GuidanceProblem, model: ScaledModel) -> tuple[np.ndarray, np.ndarray]:
+    """SI states (N+1, 7) and controls (N, 4) of the current cvxpy solution."""
+    v = gp.variables
+    xs = np.vstack([v["rs"].value, v["vs"].value, v["zs"].value[None, :]]).T
+    us = np.vstack([v["taus"].value, v["sigmas"].value[None, :]]).T
+    x = np.empty_like(xs)
+    u = np.empty_like(us)
+    model.unscale(xs, us, x, u)
+    return x, u

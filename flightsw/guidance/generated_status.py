@@ -1,35 +1,18 @@
-"""Solver status of the generated backends, mapped onto the flight status enum.
+"""Exit codes of the generated solvers (ECOS, QOCO, QOCOGEN) mapped onto ``SolveStatus``.
 
-``SolveStatus`` is the guidance module's enum (``flightsw.guidance.status``) when it is
-present; until it lands this module provides one with the same members (the contract of
-issue 3: OK, OK_INACCURATE, INFEASIBLE, NUMERIC, MAX_ITER, TIME, INPUT_REJECTED).
+Generated code returns the solver's own integers (``cpg_info.status``), not strings; the
+tables below are the solvers' headers (ECOS ``ecos.h``, QOCO ``enums.h``).
 """
 
 from __future__ import annotations
 
-import enum
-
-try:  # the guidance module's enum, when present
-    from flightsw.guidance.status import SolveStatus  # type: ignore[import-not-found]
-except ImportError:  # pragma: no cover - exercised until flightsw.guidance.status lands
-
-    class SolveStatus(enum.Enum):  # type: ignore[no-redef]
-        """Outcome of one guidance solve (one enum for every backend)."""
-
-        OK = "ok"
-        OK_INACCURATE = "ok_inaccurate"
-        INFEASIBLE = "infeasible"
-        NUMERIC = "numeric"
-        MAX_ITER = "max_iter"
-        TIME = "time"
-        INPUT_REJECTED = "input_rejected"
-
+from flightsw.guidance.status import SolveStatus
 
 #: ECOS exit codes (ecos.h): 0 optimal, 10 optimal to reduced accuracy, 1/11 primal
 #: infeasible (certificate found, full/reduced accuracy), 2/12 dual infeasible (primal
 #: unbounded: impossible for this bounded problem, so a numerical failure), -1 max
 #: iterations, -2 numerics (search direction unreliable), -3 outside the cone, -4
-#: interrupted, -7 fatal.
+#: interrupted, -7 fatal (mapped as :mod:`flightsw.guidance.backends` maps Python ECOS).
 ECOS_STATUS = {
     0: SolveStatus.OK,
     10: SolveStatus.OK_INACCURATE,
@@ -40,7 +23,7 @@ ECOS_STATUS = {
     -1: SolveStatus.MAX_ITER,
     -2: SolveStatus.NUMERIC,
     -3: SolveStatus.NUMERIC,
-    -4: SolveStatus.TIME,
+    -4: SolveStatus.NUMERIC,
     -7: SolveStatus.NUMERIC,
 }
 
