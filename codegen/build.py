@@ -94,7 +94,16 @@ def cache_root(out: str | Path | None = None) -> Path:
 def package_versions() -> dict[str, str]:
     """Versions of the packages that shape the generated code."""
     out = {"python": platform.python_version()}
-    for pkg in ("cvxpy", "cvxpygen", "ecos", "qoco", "qocogen", "numpy", "scikit-build-core", "pybind11"):
+    for pkg in (
+        "cvxpy",
+        "cvxpygen",
+        "ecos",
+        "qoco",
+        "qocogen",
+        "numpy",
+        "scikit-build-core",
+        "pybind11",
+    ):
         try:
             out[pkg] = importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
@@ -149,8 +158,11 @@ def check_toolchain(solver: str) -> None:
             f"cannot compile the generated solver: {', '.join(missing)} not found on PATH "
             "(install a C/C++ compiler, cmake and ninja, e.g. `pip install cmake ninja`)"
         )
-    for mod, pkg in (("cvxpygen", "cvxpygen"), ("pybind11", "pybind11"),
-                     ("scikit_build_core", "scikit-build-core")):
+    for mod, pkg in (
+        ("cvxpygen", "cvxpygen"),
+        ("pybind11", "pybind11"),
+        ("scikit_build_core", "scikit-build-core"),
+    ):
         try:
             __import__(mod)
         except ImportError:
@@ -162,7 +174,9 @@ def check_toolchain(solver: str) -> None:
         try:
             __import__("qocogen")
         except ImportError:
-            raise BuildError("the QOCOGEN target needs the qocogen package (pip install qocogen)") from None
+            raise BuildError(
+                "the QOCOGEN target needs the qocogen package (pip install qocogen)"
+            ) from None
     if solver == "clarabel":
         cargo = shutil.which("cargo")
         registry = Path(os.environ.get("CARGO_HOME", Path.home() / ".cargo")) / "registry" / "cache"
@@ -186,7 +200,9 @@ def normalise_sources(code_dir: Path, tag: str) -> None:
                 p.write_text(new, encoding="utf-8", errors="surrogateescape")
 
 
-_QOCO_BACKEND_ANCHOR = "static void qdldl_update_data(LinSysData* linsys_data, QOCOProblemData* data)"
+_QOCO_BACKEND_ANCHOR = (
+    "static void qdldl_update_data(LinSysData* linsys_data, QOCOProblemData* data)"
+)
 _QOCO_RESET_FN = """/* pinpoint patch: reset the Nesterov-Todd block of the KKT matrix to -I (the
  * upstream linsys_initialize_nt, missing from the copy bundled with cvxpygen 1.0.2).
  * Without it a re-solve factors K with the previous solve's final W'W block. */
@@ -239,7 +255,10 @@ def patch_qoco(code_dir: Path) -> None:
             "check the re-solve fix in codegen/build.py against the new version"
         )
     backend.write_text(b.replace(_QOCO_BACKEND_ANCHOR, _QOCO_RESET_FN + _QOCO_BACKEND_ANCHOR, 1))
-    decl = "struct LinSysData;\nvoid pinpoint_qoco_reset_nt(struct LinSysData* linsys_data, QOCOInt m);\n"
+    decl = (
+        "struct LinSysData;\n"
+        "void pinpoint_qoco_reset_nt(struct LinSysData* linsys_data, QOCOInt m);\n"
+    )
     k = k.replace('#include "kkt.h"\n', '#include "kkt.h"\n' + decl, 1)
     kkt.write_text(k.replace(_QOCO_KKT_ANCHOR, _QOCO_KKT_CALL, 1))
 
@@ -296,8 +315,9 @@ def _worker(structure_json: str, solver: str, code_dir_name: str, tag: str) -> N
     structure = structure_from_dict(json.loads(structure_json))
     gp = build_problem(structure)
     print("PINPOINT-STAGE generate", flush=True)
-    cpg.generate_code(gp.problem, code_dir=code_dir_name, solver=_CVXPYGEN_NAME[solver],
-                      prefix="", wrapper=False)
+    cpg.generate_code(
+        gp.problem, code_dir=code_dir_name, solver=_CVXPYGEN_NAME[solver], prefix="", wrapper=False
+    )
     print("PINPOINT-STAGE generated", flush=True)
 
 
@@ -309,8 +329,16 @@ def generate_sources(
     dest.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".stage-") as stage:
-        cmd = [sys.executable, "-m", "codegen.build", "--worker", json.dumps(structure_dict(structure)),
-               solver, name, name]
+        cmd = [
+            sys.executable,
+            "-m",
+            "codegen.build",
+            "--worker",
+            json.dumps(structure_dict(structure)),
+            solver,
+            name,
+            name,
+        ]
         with open(log or os.devnull, "a") as fh:
             res = subprocess.run(cmd, cwd=stage, stdout=fh, stderr=subprocess.STDOUT, check=False)
         if res.returncode != 0:
@@ -333,11 +361,24 @@ def compile_module(code_dir: Path, *, log: Path | None = None) -> float:
     env = dict(os.environ)
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
     env.setdefault("CMAKE_BUILD_PARALLEL_LEVEL", "1")
-    cmd = [sys.executable, "-m", "pip", "install", "--no-build-isolation", "--no-deps",
-           "--no-compile", "--quiet", "--no-index", "--target", ".", "."]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pip",
+        "install",
+        "--no-build-isolation",
+        "--no-deps",
+        "--no-compile",
+        "--quiet",
+        "--no-index",
+        "--target",
+        ".",
+        ".",
+    ]
     with open(log or os.devnull, "a") as fh:
-        res = subprocess.run(cmd, cwd=code_dir, stdout=fh, stderr=subprocess.STDOUT, env=env,
-                             check=False)
+        res = subprocess.run(
+            cmd, cwd=code_dir, stdout=fh, stderr=subprocess.STDOUT, env=env, check=False
+        )
     if res.returncode != 0 or _binary(code_dir) is None:
         where = f" (log: {log})" if log else ""
         raise BuildError(f"compiling the generated solver failed{where}")
@@ -383,14 +424,19 @@ def build(
     log = root / f"{name}.build.log"
     log.write_text("")
     dt_text = "" if dt_s is None else f" dt={dt_s:g} s"
-    _progress(f"generating {solver} solver for {phase} N={structure.n_steps}{dt_text} -> {art_dir}",
-              progress)
+    _progress(
+        f"generating {solver} solver for {phase} N={structure.n_steps}{dt_text} -> {art_dir}",
+        progress,
+    )
     if on_stage:
         on_stage("generate")
     t_gen = generate_sources(structure, solver, art_dir, log=log)
     src_sha, src_bytes = source_digest(art_dir)
-    _progress(f"generated {src_bytes / 1e6:.2f} MB of C in {t_gen:.1f} s; compiling "
-              "(this takes tens of seconds)", progress)
+    _progress(
+        f"generated {src_bytes / 1e6:.2f} MB of C in {t_gen:.1f} s; compiling "
+        "(this takes tens of seconds)",
+        progress,
+    )
     if on_stage:
         on_stage("compile")
     t_comp = compile_module(art_dir, log=log)
@@ -420,8 +466,11 @@ def build(
     tmp = mpath.with_suffix(".tmp")
     tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True))
     tmp.replace(mpath)
-    _progress(f"compiled in {t_comp:.1f} s: binary {manifest['binary_bytes'] / 1e6:.2f} MB, "
-              f"static data {manifest['static_workspace_bytes'] / 1e3:.0f} kB", progress)
+    _progress(
+        f"compiled in {t_comp:.1f} s: binary {manifest['binary_bytes'] / 1e6:.2f} MB, "
+        f"static data {manifest['static_workspace_bytes'] / 1e3:.0f} kB",
+        progress,
+    )
     return Artifact(art_dir, name, manifest, reused=False)
 
 

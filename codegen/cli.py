@@ -26,7 +26,9 @@ EXIT_OK, EXIT_FAILURE = 0, 1
 PHASES = ("standalone", "mbp", "ap")
 
 
-def _group(sub: argparse._SubParsersAction, name: str, help_text: str) -> argparse._SubParsersAction:
+def _group(
+    sub: argparse._SubParsersAction, name: str, help_text: str
+) -> argparse._SubParsersAction:
     """The sub-command group ``name`` (created once, shared with other packages)."""
     parser = sub.choices.get(name)
     if parser is None:
@@ -62,12 +64,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     g = _group(sub, "codegen", "generated C solvers (cvxpygen: ECOS, QOCO)")
     b = g.add_parser("build", help="generate and compile (or reuse) a guidance solver")
-    b.add_argument("file", nargs="?", default=None,
-                   help="scenario TOML (mbp/ap) or standalone [guidance] TOML (standalone)")
+    b.add_argument(
+        "file",
+        nargs="?",
+        default=None,
+        help="scenario TOML (mbp/ap) or standalone [guidance] TOML (standalone)",
+    )
     b.add_argument("--phase", choices=PHASES, default="standalone")
     b.add_argument("--dt", type=float, default=None, help="node spacing [s] (default: file's)")
     b.add_argument("--solver", choices=SOLVERS, default="ecos")
-    b.add_argument("--out", default=None, help="cache directory (default ~/.cache/pinpoint/codegen)")
+    b.add_argument(
+        "--out", default=None, help="cache directory (default ~/.cache/pinpoint/codegen)"
+    )
     b.add_argument("--force", action="store_true", help="rebuild even if cached")
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
@@ -78,8 +86,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     bc.add_argument("--mbp-dt", default="5,1", help="MBP node spacings [s]")
     bc.add_argument("--ap-dt", default="1,0.1", help="AP node spacings [s]")
     bc.add_argument("--solvers", default="ecos,qoco", help="generated solvers (ecos,qoco,qocogen)")
-    bc.add_argument("--max-nodes", type=int, default=700,
-                    help="skip generated builds above this N (compile time)")
+    bc.add_argument(
+        "--max-nodes",
+        type=int,
+        default=700,
+        help="skip generated builds above this N (compile time)",
+    )
     bc.add_argument("--repeats", type=int, default=5, help="warm solves per case")
     bc.add_argument("--out", default=None, help="cache directory")
     bc.add_argument("--json", action="store_true", help="print one JSON object")
@@ -119,8 +131,15 @@ def cmd_build(args: argparse.Namespace) -> int:
 
     st, _, dt = structure_for(args.phase, args.file, args.dt)
     try:
-        art = build(st, args.solver, dt_s=dt, phase=args.phase, out=args.out,
-                    force=args.force, progress=not args.json)
+        art = build(
+            st,
+            args.solver,
+            dt_s=dt,
+            phase=args.phase,
+            out=args.out,
+            force=args.force,
+            progress=not args.json,
+        )
     except BuildError as exc:
         print(f"pinpoint: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
@@ -130,13 +149,19 @@ def cmd_build(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return EXIT_OK
     print(f"{'reused' if art.reused else 'built'} {art.directory}")
-    print(f"  solver {m['solver']}, phase {m['phase']}, N = {m['N']}, dt = {dt:g} s, "
-          f"hash {m['definition_hash'][:16]}")
-    print(f"  sources {m['source_bytes'] / 1e6:.2f} MB (sha256 {m['source_sha256'][:12]}), "
-          f"binary {m['binary_bytes'] / 1e6:.2f} MB, static data+bss "
-          f"{m['static_workspace_bytes'] / 1e3:.0f} kB")
-    print(f"  generate {m['generate_s']:.1f} s, compile {m['compile_s']:.1f} s "
-          f"(cvxpygen {m['versions'].get('cvxpygen')}, {m['machine']})")
+    print(
+        f"  solver {m['solver']}, phase {m['phase']}, N = {m['N']}, dt = {dt:g} s, "
+        f"hash {m['definition_hash'][:16]}"
+    )
+    print(
+        f"  sources {m['source_bytes'] / 1e6:.2f} MB (sha256 {m['source_sha256'][:12]}), "
+        f"binary {m['binary_bytes'] / 1e6:.2f} MB, static data+bss "
+        f"{m['static_workspace_bytes'] / 1e3:.0f} kB"
+    )
+    print(
+        f"  generate {m['generate_s']:.1f} s, compile {m['compile_s']:.1f} s "
+        f"(cvxpygen {m['versions'].get('cvxpygen')}, {m['machine']})"
+    )
     return EXIT_OK
 
 

@@ -103,9 +103,7 @@ def build_problem(structure: ProblemStructure) -> GuidanceProblem:
     if st.glide_slope:  # eq. 4.66 on nodes 1..N, apex at the target (rs = 0)
         cons.append(cp.SOC(P["cot_glide"] * r[2, 1:], r[0:2, 1:], axis=0))
     if st.pointing:  # eq. 4.71
-        cons.append(
-            cp.multiply(P["cos_point"], sig) <= cp.sum(cp.multiply(P["axes"], tau), axis=0)
-        )
+        cons.append(cp.multiply(P["cos_point"], sig) <= cp.sum(cp.multiply(P["axes"], tau), axis=0))
     prob = cp.Problem(cp.Minimize(P["dts"] * cp.sum(sig)), cons)
     if not prob.is_dpp():
         raise AssertionError("generated guidance problem is not DPP")

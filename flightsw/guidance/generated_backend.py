@@ -110,8 +110,9 @@ def load_module(artifact_dir: str | Path) -> tuple[ModuleType, dict[str, Any]]:
     manifest = json.loads(mpath.read_text())
     name = manifest["module"]
     if d.name != name:
-        raise ConfigError(f"directory {d.name!r} differs from the manifest's module {name!r}",
-                          key="artifact")
+        raise ConfigError(
+            f"directory {d.name!r} differs from the manifest's module {name!r}", key="artifact"
+        )
     parent = str(d.parent)
     added = parent not in sys.path
     if added:
@@ -197,8 +198,7 @@ class GeneratedBackend:
         settings: dict[str, float] | None = None,
     ) -> None:
         if solver not in BACKENDS.values():
-            raise ConfigError(f"{solver!r}; allowed: {', '.join(BACKENDS.values())}",
-                              key="solver")
+            raise ConfigError(f"{solver!r}; allowed: {', '.join(BACKENDS.values())}", key="solver")
         self.solver = solver
         self.name = f"generated-{solver}"
         self.artifact_dir = None if artifact_dir is None else Path(artifact_dir)
