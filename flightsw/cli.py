@@ -25,7 +25,7 @@ EXIT_INFEASIBLE = 3
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Register the flight-software commands: ``vehicle``, ``scenario``, ``guidance``, ``bench``."""
-    from flightsw import commands  # noqa: PLC0415
+    from flightsw import commands
 
     commands.register(subparsers)
 

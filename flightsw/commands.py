@@ -66,13 +66,20 @@ def cmd_vehicle(args: argparse.Namespace) -> int:
                 "I_xx_kg_m2": p.I_xx_kg_m2,
                 "I_yy_kg_m2": p.I_yy_kg_m2,
                 "I_zz_kg_m2": p.I_zz_kg_m2,
-                "alpha_max_rad_s2": [torque[0] / p.I_xx_kg_m2, torque[1] / p.I_yy_kg_m2,
-                                     torque[2] / p.I_zz_kg_m2],
+                "alpha_max_rad_s2": [
+                    torque[0] / p.I_xx_kg_m2,
+                    torque[1] / p.I_yy_kg_m2,
+                    torque[2] / p.I_zz_kg_m2,
+                ],
             }
         )
     if args.json:
-        print(json.dumps({"mass_properties": rows, "rcs_torque_Nm": torque.tolist(),
-                          "engine": eng.__dict__}, indent=2))
+        print(
+            json.dumps(
+                {"mass_properties": rows, "rcs_torque_Nm": torque.tolist(), "engine": eng.__dict__},
+                indent=2,
+            )
+        )
         return 0
     print("Mass distribution (thesis eqs. 2.1-2.6, Table 2.1)")
     print(f"{'fuel level':>14}" + "".join(f"{r['fuel_percent']:>10.0f}%" for r in rows))

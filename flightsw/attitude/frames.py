@@ -60,7 +60,9 @@ def spherical_from_cartesian(r: Array) -> tuple[float, float, float]:
     return radius, lat, lon
 
 
-def quat_CI(t_s: float, omega_rad_s: float = MOON_SIDEREAL_RATE_RAD_S, out: Array | None = None) -> Array:
+def quat_CI(
+    t_s: float, omega_rad_s: float = MOON_SIDEREAL_RATE_RAD_S, out: Array | None = None
+) -> Array:
     """Inertial -> co-rotating at time ``t_s`` after PDI (eq. 3.11, sign per module note):
     ``q_CI = q(k, w t)``, so ``r_C = R(q_CI) r_I``."""
     return quat_from_axis_angle(_K, omega_rad_s * t_s, out=out)
@@ -119,9 +121,7 @@ class SiteFrame:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "R_LC", dcm_LC(self.lat_rad, self.lon_rad))
-        object.__setattr__(
-            self, "r_site_C", r_site_C(self.lat_rad, self.lon_rad, self.radius_m)
-        )
+        object.__setattr__(self, "r_site_C", r_site_C(self.lat_rad, self.lon_rad, self.radius_m))
 
     def R_CI(self, t_s: float) -> Array:
         """``R(q_CI(t))``: inertial -> co-rotating at ``t_s`` after PDI."""

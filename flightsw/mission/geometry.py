@@ -61,7 +61,9 @@ def pdi_state_I(sc: Scenario) -> tuple[Array, Array]:
     return r_p * r_hat, v_p * t_hat
 
 
-def gate_state_I(sc: Scenario, gate: GateConfig, t_s: float, *, rotation: bool = True) -> tuple[Array, Array]:
+def gate_state_I(
+    sc: Scenario, gate: GateConfig, t_s: float, *, rotation: bool = True
+) -> tuple[Array, Array]:
     """Inertial position [m] and velocity [m/s] of a gate (fixed in L) at time ``t_s``.
 
     With rotation the gate moves with the surface and its velocity includes the surface

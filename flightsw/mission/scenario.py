@@ -56,7 +56,11 @@ class EngineConfig:
     isp_s: float = spec("s", lo=0.0, lo_open=True, hi=1.0e4, doc="specific impulse")
     g0_m_s2: float = spec("m/s^2", lo=0.0, lo_open=True, doc="standard gravity for Isp (4.1 fn. 1)")
     guidance_fraction: float = spec(
-        "", lo=0.0, lo_open=True, hi=1.0, doc="share of the maximum thrust given to guidance (7.2.1)"
+        "",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0,
+        doc="share of the maximum thrust given to guidance (7.2.1)",
     )
 
     def _check(self, path: str) -> None:
@@ -122,7 +126,8 @@ class VehicleConfig:
         cap = self.propellant_capacity_kg
         if self.propellant_mass_kg > cap * (1.0 + 1e-12):
             raise ConfigError(
-                f"{self.propellant_mass_kg:g} kg exceeds the tank capacity; allowed [0, {cap:.6g}] kg",
+                f"{self.propellant_mass_kg:g} kg exceeds the tank capacity; "
+                f"allowed [0, {cap:.6g}] kg",
                 key=f"{path}.propellant_mass_kg",
             )
 
@@ -194,13 +199,24 @@ def _check_dt(dt_s: float, tf_s: float, key: str) -> None:
 class PhaseGuidanceConfig:
     """Guidance settings of one phase (thesis 4.4, 6)."""
 
-    dt_s: float = spec("s", lo=0.0, lo_open=True, hi=100.0, doc="node spacing; must divide the phase")
+    dt_s: float = spec(
+        "s", lo=0.0, lo_open=True, hi=100.0, doc="node spacing; must divide the phase"
+    )
     glide_slope_deg: float | None = spec(
-        "deg", lo=0.0, lo_open=True, hi=90.0, hi_open=True, default=None,
+        "deg",
+        lo=0.0,
+        lo_open=True,
+        hi=90.0,
+        hi_open=True,
+        default=None,
         doc="glide-slope angle above the horizon (eq. 4.66); none = off",
     )
     pointing_max_deg: float | None = spec(
-        "deg", lo=0.0, lo_open=True, hi=180.0, default=None,
+        "deg",
+        lo=0.0,
+        lo_open=True,
+        hi=180.0,
+        default=None,
         doc="thrust/sensor pointing margin theta (eq. 4.71); none = off",
     )
     sensor_offset_deg: float = spec(
@@ -237,9 +253,13 @@ class Scenario:
         _check_dt(self.guidance.mbp.dt_s, self.approach_gate.time_of_flight_s, "guidance.mbp.dt_s")
         _check_dt(self.guidance.ap.dt_s, self.terminal_gate.time_of_flight_s, "guidance.ap.dt_s")
         if self.terminal_gate.r_L_m[2] <= 0.0:
-            raise ConfigError("the terminal gate must be above the site (z > 0)", key="terminal_gate.r_L_m")
+            raise ConfigError(
+                "the terminal gate must be above the site (z > 0)", key="terminal_gate.r_L_m"
+            )
         if self.terminal_gate.v_L_m_s[2] >= 0.0:
-            raise ConfigError("the terminal gate must descend (v_z < 0)", key="terminal_gate.v_L_m_s")
+            raise ConfigError(
+                "the terminal gate must descend (v_z < 0)", key="terminal_gate.v_L_m_s"
+            )
 
     @property
     def total_time_of_flight_s(self) -> float:

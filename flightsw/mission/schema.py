@@ -93,16 +93,21 @@ def _check_number(value: Any, kind: type, key: str, file: str | None, meta: Mapp
             key=key,
         )
     if kind is int and not isinstance(value, int):
-        raise ConfigError(f"expected an integer in {range_text(meta)}, got {value!r}", file=file, key=key)
+        raise ConfigError(
+            f"expected an integer in {range_text(meta)}, got {value!r}", file=file, key=key
+        )
     if not math.isfinite(value):
-        raise ConfigError(f"must be finite, in {range_text(meta)}; got {value!r}", file=file, key=key)
+        raise ConfigError(
+            f"must be finite, in {range_text(meta)}; got {value!r}", file=file, key=key
+        )
     lo, hi = meta.get("lo"), meta.get("hi")
-    bad = (
-        (lo is not None and (value < lo or (meta.get("lo_open") and value == lo)))
-        or (hi is not None and (value > hi or (meta.get("hi_open") and value == hi)))
+    bad = (lo is not None and (value < lo or (meta.get("lo_open") and value == lo))) or (
+        hi is not None and (value > hi or (meta.get("hi_open") and value == hi))
     )
     if bad:
-        raise ConfigError(f"{value!r} is out of range; allowed {range_text(meta)}", file=file, key=key)
+        raise ConfigError(
+            f"{value!r} is out of range; allowed {range_text(meta)}", file=file, key=key
+        )
     return float(value) if kind is float else int(value)
 
 
@@ -135,14 +140,19 @@ def _convert(value: Any, tp: Any, key: str, file: str | None, meta: Mapping) -> 
             raise ConfigError(
                 f"expected an array of {len(args)} values, got {len(value)}", file=file, key=key
             )
-        return tuple(_convert(v, a, f"{key}[{i}]", file, meta) for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        return tuple(
+            _convert(v, a, f"{key}[{i}]", file, meta)
+            for i, (v, a) in enumerate(zip(value, args, strict=True))
+        )
     raise TypeError(f"unsupported config type {tp!r} at {key}")
 
 
 def from_mapping(cls: type[T], data: Any, *, path: str = "", file: str | None = None) -> T:
     """Validate ``data`` (a parsed TOML table) against dataclass ``cls`` and build it."""
     if not isinstance(data, Mapping):
-        raise ConfigError(f"expected a table, got {type(data).__name__}", file=file, key=path or None)
+        raise ConfigError(
+            f"expected a table, got {type(data).__name__}", file=file, key=path or None
+        )
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
@@ -156,7 +166,9 @@ def from_mapping(cls: type[T], data: Any, *, path: str = "", file: str | None = 
     for name, f in fields.items():
         key = _join(path, name)
         if name not in data:
-            has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+            has_default = (
+                f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+            )
             if has_default:
                 continue
             tp, _ = _unwrap_optional(hints[name])

@@ -47,7 +47,9 @@ class RcsLayout:
                 p = r * radial + np.array([0.0, 0.0, z_sign * half_h])
                 for t_sign in (+1.0, -1.0):
                     # force on the vehicle: tangential part, vertical part towards the middle
-                    d = t_sign * math.cos(c) * tangent - z_sign * math.sin(c) * np.array([0, 0, 1.0])
+                    d = t_sign * math.cos(c) * tangent - z_sign * math.sin(c) * np.array(
+                        [0, 0, 1.0]
+                    )
                     pos.append(p)
                     frc.append(f * d)
         return cls(np.array(pos), np.array(frc))
@@ -64,7 +66,10 @@ class RcsLayout:
         others = [i for i in range(3) if i != axis]
         A_eq = np.vstack([self.forces_N.T, tq[:, others].T])
         res = linprog(
-            -tq[:, axis], A_eq=A_eq, b_eq=np.zeros(A_eq.shape[0]), bounds=[(0.0, 1.0)] * n,
+            -tq[:, axis],
+            A_eq=A_eq,
+            b_eq=np.zeros(A_eq.shape[0]),
+            bounds=[(0.0, 1.0)] * n,
             method="highs",
         )
         if not res.success:
