@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 
 pytest.importorskip("cvxpy", reason="codegen tests need the codegen extra (cvxpy)")
-pytest.importorskip("cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'")
+pytest.importorskip(
+    "cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'"
+)
 
 from codegen import build as cb  # noqa: E402
 from codegen.problems import build_problem, unscaled_solution  # noqa: E402
@@ -42,8 +44,9 @@ from flightsw.guidance.status import SolveStatus  # noqa: E402
 from flightsw.mission.scenario import load_scenario  # noqa: E402
 from flightsw.mission.schema import read_toml  # noqa: E402
 
-SMALL = ProblemStructure(n_steps=6, glide_slope=True, pointing=True, dry_mass_floor=True,
-                         mass_bounds=True)
+SMALL = ProblemStructure(
+    n_steps=6, glide_slope=True, pointing=True, dry_mass_floor=True, mass_bounds=True
+)
 
 
 def mars(dt: float = 1.0, **over):

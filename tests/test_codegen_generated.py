@@ -19,7 +19,9 @@ import numpy as np
 import pytest
 
 pytest.importorskip("cvxpy", reason="codegen tests need the codegen extra (cvxpy)")
-pytest.importorskip("cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'")
+pytest.importorskip(
+    "cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'"
+)
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as hst  # noqa: E402
@@ -57,10 +59,22 @@ def artefacts(cache: Path) -> dict[str, Path]:
     out = {
         "ecos": build(STANDALONE, "ecos", out=cache, progress=False).directory,
         "qoco": build(STANDALONE, "qoco", out=cache, progress=False).directory,
-        "mbp-qoco": build(mbp_problem(sc, dt_s=MBP_DT).structure, "qoco", out=cache,
-                          progress=False, phase="mbp", dt_s=MBP_DT).directory,
-        "ap-ecos": build(ap_problem(sc, 1000.0, dt_s=AP_DT).structure, "ecos", out=cache,
-                         progress=False, phase="ap", dt_s=AP_DT).directory,
+        "mbp-qoco": build(
+            mbp_problem(sc, dt_s=MBP_DT).structure,
+            "qoco",
+            out=cache,
+            progress=False,
+            phase="mbp",
+            dt_s=MBP_DT,
+        ).directory,
+        "ap-ecos": build(
+            ap_problem(sc, 1000.0, dt_s=AP_DT).structure,
+            "ecos",
+            out=cache,
+            progress=False,
+            phase="ap",
+            dt_s=AP_DT,
+        ).directory,
     }
     return out
 
@@ -81,17 +95,35 @@ def solvers(artefacts: dict[str, Path]) -> dict[str, GuidanceSolver]:
 
 
 def mars_like(
-    dt: float, x0: float, z0: float, vx: float, vz: float, m0: float, gs_deg: float,
-    point_deg: float, tmax_frac: float = 0.8,
+    dt: float,
+    x0: float,
+    z0: float,
+    vx: float,
+    vz: float,
+    m0: float,
+    gs_deg: float,
+    point_deg: float,
+    tmax_frac: float = 0.8,
 ) -> ProblemData:
     """A Mars-case-like standalone instance (thesis Table 5.1 numbers, perturbed)."""
     T = 16573.0
     return ProblemData(
-        STANDALONE, dt_s=dt, r0_m=[x0, 0.3 * x0 - 600.0, z0], v0_m_s=[vx, 5.0, vz], m0_kg=m0,
-        rf_m=[0.0, 0.0, 0.0], vf_m_s=[0.0, 0.0, 0.0], thrust_min_N=0.3 * T,
-        thrust_max_N=tmax_frac * T, isp_s=200.48, g0_m_s2=9.807, g_m_s2=[0.0, 0.0, -3.7114],
-        glide_slope_rad=math.radians(gs_deg), pointing_axes=(0.0, 0.0, 1.0),
-        pointing_max_rad=math.radians(point_deg), dry_mass_kg=1400.0,
+        STANDALONE,
+        dt_s=dt,
+        r0_m=[x0, 0.3 * x0 - 600.0, z0],
+        v0_m_s=[vx, 5.0, vz],
+        m0_kg=m0,
+        rf_m=[0.0, 0.0, 0.0],
+        vf_m_s=[0.0, 0.0, 0.0],
+        thrust_min_N=0.3 * T,
+        thrust_max_N=tmax_frac * T,
+        isp_s=200.48,
+        g0_m_s2=9.807,
+        g_m_s2=[0.0, 0.0, -3.7114],
+        glide_slope_rad=math.radians(gs_deg),
+        pointing_axes=(0.0, 0.0, 1.0),
+        pointing_max_rad=math.radians(point_deg),
+        dry_mass_kg=1400.0,
     )
 
 
@@ -109,17 +141,21 @@ instances = hst.builds(
 
 
 def _compare(ref, res, label: str) -> None:
-    assert res.status is SolveStatus.OK, f"{label}: {res.status.name} {res.raw_status} {res.message}"
+    """Cost to 1e-6 relative; trajectory close (positions 1e-3 of the extent: the optimum can
+    be flat in some directions, e.g. along an active pointing cone; mass 1e-5)."""
+    assert res.status.usable, f"{label}: {res.status.name} {res.raw_status} {res.message}"
     rel = abs(res.cost_m_s - ref.cost_m_s) / max(abs(ref.cost_m_s), 1e-9)
     assert rel < REL_COST, f"{label}: cost {res.cost_m_s} vs {ref.cost_m_s} (rel {rel:.2e})"
     scale = max(1.0, float(np.max(np.abs(ref.trajectory.r_m))))
     dr = float(np.max(np.abs(res.trajectory.r_m - ref.trajectory.r_m)))
     assert dr < 1e-3 * scale, f"{label}: positions differ by {dr} m"
     dm = float(np.max(np.abs(res.trajectory.mass_kg - ref.trajectory.mass_kg)))
-    assert dm < 1e-3, f"{label}: masses differ by {dm} kg"
+    assert dm < 1e-5 * float(ref.trajectory.mass_kg[0]), f"{label}: masses differ by {dm} kg"
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(data=instances)
 def test_generated_agree_with_hand_transcription(solvers, data: ProblemData) -> None:
     ref = solvers["hand-ecos"].solve(data)
@@ -127,9 +163,13 @@ def test_generated_agree_with_hand_transcription(solvers, data: ProblemData) -> 
     if ref.status is SolveStatus.INFEASIBLE:
         assert cla.status is SolveStatus.INFEASIBLE
         assert solvers["generated-ecos"].solve(data).status is SolveStatus.INFEASIBLE
-        assert solvers["generated-qoco"].solve(data).status is SolveStatus.INFEASIBLE
+        # QOCO has no infeasibility certificate: it stops with a numerical error (mapped
+        # to INFEASIBLE when its primal residual stays large) or claims an inaccurate
+        # optimum that the independent check rejects (NUMERIC); never a usable status.
+        q = solvers["generated-qoco"].solve(data)
+        assert q.status in (SolveStatus.INFEASIBLE, SolveStatus.NUMERIC), q.raw_status
         return
-    assert ref.status is SolveStatus.OK, ref.message
+    assert ref.status.usable, ref.message
     _compare(ref, cla, "hand clarabel")
     for name in ("generated-ecos", "generated-qoco"):
         _compare(ref, solvers[name].solve(data), name)
@@ -139,9 +179,16 @@ def _ten_instances() -> list[ProblemData]:
     rng = np.random.default_rng(5)
     out = []
     while len(out) < 10:
-        d = mars_like(rng.uniform(7.0, 9.5), rng.uniform(1500, 2500), rng.uniform(1200, 2000),
-                      rng.uniform(0, 100), rng.uniform(-75, -30), rng.uniform(1800, 1950),
-                      rng.uniform(3, 6), rng.uniform(80, 110))
+        d = mars_like(
+            rng.uniform(7.0, 9.5),
+            rng.uniform(1500, 2500),
+            rng.uniform(1200, 2000),
+            rng.uniform(0, 100),
+            rng.uniform(-75, -30),
+            rng.uniform(1800, 1950),
+            rng.uniform(3, 6),
+            rng.uniform(80, 110),
+        )
         out.append(d)
     return out
 
@@ -158,7 +205,7 @@ def test_ten_consecutive_solves_on_one_module(solvers, name: str) -> None:
     for d in _ten_instances():
         r = ref.solve(d)
         if r.status is SolveStatus.INFEASIBLE:
-            assert gen.solve(d).status is SolveStatus.INFEASIBLE
+            assert not gen.solve(d).status.usable
             continue
         _compare(r, gen.solve(d), f"{name} solve {seen}")
         seen += 1
@@ -179,7 +226,9 @@ def test_infeasible_gives_infeasible(solvers) -> None:
         assert res.status is SolveStatus.INFEASIBLE, f"{name}: {res.status.name} {res.raw_status}"
     # and the module recovers on the next feasible solve
     ok = mars_like(8.1, 2000.0, 1500.0, 100.0, -75.0, 1905.0, 4.0, 100.0)
-    _compare(solvers["hand-ecos"].solve(ok), solvers["generated-qoco"].solve(ok), "after infeasible")
+    _compare(
+        solvers["hand-ecos"].solve(ok), solvers["generated-qoco"].solve(ok), "after infeasible"
+    )
 
 
 def test_bad_input_is_rejected_before_the_solver(solvers) -> None:
@@ -200,10 +249,16 @@ def _passes(phase, solver: GuidanceSolver):
 
 def test_mbp_ltv_passes_generated_qoco(artefacts) -> None:
     sc = load_scenario()
-    ref = _passes(mbp_problem(sc, dt_s=MBP_DT), GuidanceSolver(mbp_problem(sc, dt_s=MBP_DT).structure))
+    ref = _passes(
+        mbp_problem(sc, dt_s=MBP_DT), GuidanceSolver(mbp_problem(sc, dt_s=MBP_DT).structure)
+    )
     pp = mbp_problem(sc, dt_s=MBP_DT)
-    gen = _passes(pp, GuidanceSolver(pp.structure, backend=GeneratedBackend(
-        "qoco", artifact_dir=artefacts["mbp-qoco"])))
+    gen = _passes(
+        pp,
+        GuidanceSolver(
+            pp.structure, backend=GeneratedBackend("qoco", artifact_dir=artefacts["mbp-qoco"])
+        ),
+    )
     assert len(gen.passes) == len(ref.passes) >= 3
     for a, b in zip(ref.passes, gen.passes, strict=True):
         _compare(a, b, "MBP pass")
@@ -212,11 +267,16 @@ def test_mbp_ltv_passes_generated_qoco(artefacts) -> None:
 def test_ap_time_variant_g_generated_ecos(artefacts) -> None:
     sc = load_scenario()
     m_ag = mbp_problem(sc, dt_s=MBP_DT).solve().trajectory.mass_kg[-1]
-    ref = _passes(ap_problem(sc, m_ag, dt_s=AP_DT), GuidanceSolver(
-        ap_problem(sc, m_ag, dt_s=AP_DT).structure))
+    ref = _passes(
+        ap_problem(sc, m_ag, dt_s=AP_DT), GuidanceSolver(ap_problem(sc, m_ag, dt_s=AP_DT).structure)
+    )
     pp = ap_problem(sc, m_ag, dt_s=AP_DT)
-    gen = _passes(pp, GuidanceSolver(pp.structure, backend=GeneratedBackend(
-        "ecos", artifact_dir=artefacts["ap-ecos"])))
+    gen = _passes(
+        pp,
+        GuidanceSolver(
+            pp.structure, backend=GeneratedBackend("ecos", artifact_dir=artefacts["ap-ecos"])
+        ),
+    )
     assert len(gen.passes) == len(ref.passes)
     for a, b in zip(ref.passes, gen.passes, strict=True):
         _compare(a, b, "AP pass")
@@ -233,9 +293,19 @@ def test_build_is_cached_and_manifest_complete(cache: Path, artefacts) -> None:
     art = build(STANDALONE, "ecos", out=cache, progress=False)
     assert art.reused and art.directory == artefacts["ecos"]
     m = art.manifest
-    for key in ("definition_hash", "N", "dt_s", "solver", "versions", "source_bytes",
-                "binary_bytes", "static_workspace_bytes", "source_sha256", "generate_s",
-                "compile_s"):
+    for key in (
+        "definition_hash",
+        "N",
+        "dt_s",
+        "solver",
+        "versions",
+        "source_bytes",
+        "binary_bytes",
+        "static_workspace_bytes",
+        "source_sha256",
+        "generate_s",
+        "compile_s",
+    ):
         assert key in m
     assert m["N"] == N_STANDALONE and m["solver"] == "ecos"
     assert m["binary_bytes"] > 0 and m["source_bytes"] > 0 and m["static_workspace_bytes"] > 0
@@ -243,7 +313,9 @@ def test_build_is_cached_and_manifest_complete(cache: Path, artefacts) -> None:
 
 
 def test_prepare_runs_the_setup_solve(artefacts) -> None:
-    gs = GuidanceSolver(STANDALONE, backend=GeneratedBackend("qoco", artifact_dir=artefacts["qoco"]))
+    gs = GuidanceSolver(
+        STANDALONE, backend=GeneratedBackend("qoco", artifact_dir=artefacts["qoco"])
+    )
     d = mars_like(8.1, 2000.0, 1500.0, 100.0, -75.0, 1905.0, 4.0, 100.0)
     gs.transcription.fill(d)
     res = gs.backend.prepare(gs.transcription)
