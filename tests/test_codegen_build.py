@@ -21,28 +21,28 @@ pytest.importorskip(
     "cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'"
 )
 
-from codegen import build as cb  # noqa: E402
-from codegen.problems import build_problem, unscaled_solution  # noqa: E402
-from flightsw.cli import main  # noqa: E402
-from flightsw.guidance.generated_layout import (  # noqa: E402
+from codegen import build as cb
+from codegen.problems import build_problem, unscaled_solution
+from flightsw.cli import main
+from flightsw.guidance.generated_layout import (
     ParameterFiller,
     parameter_shapes,
     structure_dict,
     structure_from_dict,
 )
-from flightsw.guidance.generated_status import map_status  # noqa: E402
-from flightsw.guidance.model import ScaledModel  # noqa: E402
-from flightsw.guidance.phases import ap_problem, mbp_problem  # noqa: E402
-from flightsw.guidance.problem import GravityModel, ProblemStructure  # noqa: E402
-from flightsw.guidance.solver import GuidanceSolver  # noqa: E402
-from flightsw.guidance.standalone import (  # noqa: E402
+from flightsw.guidance.generated_status import map_status
+from flightsw.guidance.model import ScaledModel
+from flightsw.guidance.phases import ap_problem, mbp_problem
+from flightsw.guidance.problem import GravityModel, ProblemStructure
+from flightsw.guidance.solver import GuidanceSolver
+from flightsw.guidance.standalone import (
     load_standalone,
     mars_case_path,
     standalone_problem,
 )
-from flightsw.guidance.status import SolveStatus  # noqa: E402
-from flightsw.mission.scenario import load_scenario  # noqa: E402
-from flightsw.mission.schema import read_toml  # noqa: E402
+from flightsw.guidance.status import SolveStatus
+from flightsw.mission.scenario import load_scenario
+from flightsw.mission.schema import read_toml
 
 SMALL = ProblemStructure(
     n_steps=6, glide_slope=True, pointing=True, dry_mass_floor=True, mass_bounds=True
@@ -195,8 +195,10 @@ def test_flightsw_never_imports_cvxpy_or_codegen() -> None:
     import subprocess
 
     code = (
-        "import sys; import flightsw.guidance.generated_backend, flightsw.guidance.generated_layout;"
-        "bad=[m for m in sys.modules if m.split('.')[0] in ('cvxpy','cvxpygen','codegen','ground_sim')];"
+        "import sys; import flightsw.guidance.generated_backend;"
+        "import flightsw.guidance.generated_layout;"
+        "bad=[m for m in sys.modules"
+        " if m.split('.')[0] in ('cvxpy','cvxpygen','codegen','ground_sim')];"
         "print(bad); sys.exit(1 if bad else 0)"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -23,16 +23,16 @@ pytest.importorskip(
     "cvxpygen", reason="codegen tests need the codegen extra: pip install -e '.[codegen]'"
 )
 
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as hst  # noqa: E402
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as hst
 
-from codegen.build import BuildError, build, check_toolchain  # noqa: E402
-from flightsw.guidance.generated_backend import GeneratedBackend  # noqa: E402
-from flightsw.guidance.phases import ap_problem, mbp_problem  # noqa: E402
-from flightsw.guidance.problem import ProblemData, ProblemStructure  # noqa: E402
-from flightsw.guidance.solver import GuidanceSolver  # noqa: E402
-from flightsw.guidance.status import SolveStatus  # noqa: E402
-from flightsw.mission.scenario import load_scenario  # noqa: E402
+from codegen.build import BuildError, build, check_toolchain
+from flightsw.guidance.generated_backend import GeneratedBackend
+from flightsw.guidance.phases import ap_problem, mbp_problem
+from flightsw.guidance.problem import ProblemData, ProblemStructure
+from flightsw.guidance.solver import GuidanceSolver
+from flightsw.guidance.status import SolveStatus
+from flightsw.mission.scenario import load_scenario
 
 N_STANDALONE = 10
 STANDALONE = ProblemStructure(
