@@ -92,7 +92,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=700,
         help="skip generated builds above this N (compile time)",
     )
-    bc.add_argument("--repeats", type=int, default=5, help="warm solves per case")
+    bc.add_argument("--repeats", type=int, default=2, help="runs of all passes per case")
     bc.add_argument("--out", default=None, help="cache directory")
     bc.add_argument("--json", action="store_true", help="print one JSON object")
     bc.set_defaults(func=cmd_bench)

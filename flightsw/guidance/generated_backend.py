@@ -277,16 +277,21 @@ class GeneratedBackend:
             x[ix[:, 6]] = v["zs"]
 
 
+#: Backends put in the guidance registry (QOCOGEN takes minutes to build per N: it is used
+#: through ``GeneratedBackend("qocogen", artifact_dir=...)`` and ``pinpoint bench codegen``).
+REGISTERED = ("generated-ecos", "generated-qoco")
+
+
 def register(locate: Locator | None = None) -> None:
-    """Register ``generated-ecos``/``-qoco``/``-qocogen`` in the guidance backend registry.
+    """Register ``generated-ecos`` and ``generated-qoco`` in the guidance backend registry.
 
     ``locate(structure, solver) -> artefact dir`` is used for every new structure
     (``codegen`` passes one that builds or reuses); without it the cache is searched.
     """
     from flightsw.guidance.backends import register_backend
 
-    for name, solver in BACKENDS.items():
-        register_backend(name, _factory(solver, locate))
+    for name in REGISTERED:
+        register_backend(name, _factory(BACKENDS[name], locate))
 
 
 def _factory(solver: str, locate: Locator | None) -> Callable[..., GeneratedBackend]:
