@@ -326,3 +326,13 @@ def test_prepare_runs_the_setup_solve(artefacts) -> None:
         assert gs.solve(d).status is SolveStatus.OK
     assert gs.backend.gen.filler.buffers["chat"].__array_interface__["data"][0] == addr
     assert gs.backend.gen.solves == 4
+
+
+def test_flight_side_finds_cached_artefact(cache: Path, artefacts) -> None:
+    from flightsw.errors import ConfigError
+    from flightsw.guidance.generated_backend import find_artifact
+
+    assert find_artifact(STANDALONE, "qoco", root=cache) == artefacts["qoco"]
+    other = ProblemStructure(n_steps=N_STANDALONE + 1)
+    with pytest.raises(ConfigError, match="pinpoint codegen build"):
+        find_artifact(other, "qoco", root=cache)
