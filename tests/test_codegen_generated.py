@@ -141,20 +141,27 @@ instances = hst.builds(
 
 
 def _compare(ref, res, label: str) -> None:
-    """Cost to 1e-6 relative; trajectory close (positions 1e-3 of the extent: the optimum can
-    be flat in some directions, e.g. along an active pointing cone; mass 1e-5)."""
+    """Cost to 1e-6 relative; trajectory close.
+
+    The optimum is not unique in every direction (e.g. along an active pointing cone, or
+    when thrust can be shifted in time at equal delta-v), so two exact solvers can differ
+    in the path while the cost and the final mass (which the cost fixes) agree: positions
+    and intermediate masses are compared to 1e-3 of their scale, the final mass to 1e-6.
+    """
     assert res.status.usable, f"{label}: {res.status.name} {res.raw_status} {res.message}"
     rel = abs(res.cost_m_s - ref.cost_m_s) / max(abs(ref.cost_m_s), 1e-9)
     assert rel < REL_COST, f"{label}: cost {res.cost_m_s} vs {ref.cost_m_s} (rel {rel:.2e})"
     scale = max(1.0, float(np.max(np.abs(ref.trajectory.r_m))))
     dr = float(np.max(np.abs(res.trajectory.r_m - ref.trajectory.r_m)))
     assert dr < 1e-3 * scale, f"{label}: positions differ by {dr} m"
-    dm = float(np.max(np.abs(res.trajectory.mass_kg - ref.trajectory.mass_kg)))
-    assert dm < 1e-5 * float(ref.trajectory.mass_kg[0]), f"{label}: masses differ by {dm} kg"
+    m_ref, m_res = ref.trajectory.mass_kg, res.trajectory.mass_kg
+    dm = float(np.max(np.abs(m_res - m_ref)))
+    assert dm < 1e-3 * float(m_ref[0]), f"{label}: masses differ by {dm} kg"
+    assert abs(m_res[-1] - m_ref[-1]) < 1e-6 * float(m_ref[0]), f"{label}: final mass"
 
 
 @settings(
-    max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(data=instances)
 def test_generated_agree_with_hand_transcription(solvers, data: ProblemData) -> None:
