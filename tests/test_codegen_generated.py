@@ -343,3 +343,74 @@ def test_flight_side_finds_cached_artefact(cache: Path, artefacts) -> None:
     other = ProblemStructure(n_steps=N_STANDALONE + 1)
     with pytest.raises(ConfigError, match="pinpoint codegen build"):
         find_artifact(other, "qoco", root=cache)
+
+
+def test_generated_solve_has_no_net_allocation(solvers) -> None:
+    """After the setup solve, repeated solves keep the buffers and do not grow memory."""
+    import tracemalloc
+
+    gs = solvers["generated-ecos"]
+    d = mars_like(8.1, 2000.0, 1500.0, 100.0, -75.0, 1905.0, 4.0, 100.0)
+    gs.transcription.fill(d)
+    be = gs.backend
+    for _ in range(20):
+        be.solve(gs.transcription)
+    addrs = {k: b.__array_interface__["data"][0] for k, b in be.gen.filler.buffers.items()}
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for _ in range(300):
+        res = be.solve(gs.transcription)
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    growth = sum(s.size_diff for s in after.compare_to(before, "filename"))
+    assert res.status is SolveStatus.OK
+    assert growth < 64_000, f"net growth {growth} B over 300 solves"
+    assert addrs == {k: b.__array_interface__["data"][0] for k, b in be.gen.filler.buffers.items()}
+
+
+MARS_N10 = """[guidance]
+tf = 81.0
+dt = 8.1
+g = [0.0, 0.0, -3.7114]
+g0 = 9.807
+isp = 200.48
+m0 = 1905.0
+thrust_min = 4971.9
+thrust_max = {tmax}
+r0 = [2000.0, 0.0, 1500.0]
+v0 = [100.0, 0.0, -75.0]
+rf = [0.0, 0.0, 0.0]
+vf = [0.0, 0.0, 0.0]
+glide_slope_deg = 4.0
+pointing_max_deg = 100.0
+dry_mass = 1400.0
+"""
+
+
+def test_guidance_cli_with_generated_solver(
+    cache: Path, artefacts, tmp_path: Path, monkeypatch, capsys
+) -> None:
+    """``pinpoint guidance solve FILE --solver generated-qoco``: same JSON contract."""
+    import json
+
+    from flightsw.cli import main
+
+    home = tmp_path / "pc"
+    home.mkdir()
+    (home / "codegen").symlink_to(cache, target_is_directory=True)
+    monkeypatch.setenv("PINPOINT_CACHE", str(home))
+    f = tmp_path / "mars10.toml"
+    f.write_text(MARS_N10.format(tmax=13258.4))
+    docs = {}
+    for solver in ("ecos", "generated-qoco", "generated-ecos"):
+        assert main(["guidance", "solve", str(f), "--solver", solver, "--json"]) == 0
+        docs[solver] = json.loads(capsys.readouterr().out)
+    ref = docs["ecos"]
+    for solver in ("generated-qoco", "generated-ecos"):
+        d = docs[solver]
+        assert d["status"] == "ok"
+        assert set(d) >= {"fuel_kg", "delta_v_m_s", "r_m", "thrust_N", "sigma", "t_s"}
+        assert d["delta_v_m_s"] == pytest.approx(ref["delta_v_m_s"], rel=REL_COST)
+    f.write_text(MARS_N10.format(tmax=0.31 * 16573.0))
+    assert main(["guidance", "solve", str(f), "--solver", "generated-ecos", "--json"]) == 3
+    assert json.loads(capsys.readouterr().out)["status"] == "infeasible"
