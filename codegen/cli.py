@@ -118,6 +118,16 @@ def structure_for(phase: str, file: str | None, dt: float | None):  # type: igno
     from flightsw.mission.scenario import load_scenario
 
     sc = load_scenario(file)
+    if dt is not None:
+        gate = sc.approach_gate if phase == "mbp" else sc.terminal_gate
+        tf = gate.time_of_flight_s
+        n = tf / dt
+        if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+            raise ConfigError(
+                f"{dt:g} s does not divide the {phase.upper()} duration {tf:g} s into whole "
+                "steps; allowed tf/k for an integer k",
+                key="--dt",
+            )
     if phase == "mbp":
         pp = mbp_problem(sc, dt_s=dt)
     else:

@@ -247,3 +247,9 @@ def test_qocogen_builds_and_agrees(tmp_path: Path) -> None:
         res = gen.solve(data)
         assert res.status is SolveStatus.OK
         assert res.cost_m_s == pytest.approx(hand.cost_m_s, rel=1e-6)
+
+
+def test_cli_phase_dt_must_divide(tmp_path: Path, capsys) -> None:
+    assert main(["codegen", "build", "--phase", "mbp", "--dt", "7", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--dt" in err and "660" in err
