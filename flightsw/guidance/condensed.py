@@ -94,13 +94,18 @@ class CondensedTranscription:
         # -- cones ------------------------------------------------------------------------
         self.row_thrust = L.soc_rows(4, n)
         self.sl_thrust = L.add_ineq(self.row_thrust, iu[:, [3, 0, 1, 2]])
-        if structure.glide_slope:
-            self.row_glide = L.soc_rows(3, n)  # node i = 1..N -> row_glide[i-1]
-            g = self.row_glide[self._tri_node - 1]
+        self._has_glide = structure.glide_slope and n > 1
+        if self._has_glide:
+            # nodes 1..N-1 (node N is the apex, fixed by the final condition; see sparse)
+            self.row_glide = L.soc_rows(3, n - 1)  # node i -> row_glide[i-1]
+            keep = self._tri_node < n
+            self._glide_flat = self._tri_flat[keep]
+            g = self.row_glide[self._tri_node[keep] - 1]
+            jj = self._tri_j[keep]
             self.sl_glide = [
-                L.add_ineq(g[:, 0], iu[self._tri_j, 2]),
-                L.add_ineq(g[:, 1], iu[self._tri_j, 0]),
-                L.add_ineq(g[:, 2], iu[self._tri_j, 1]),
+                L.add_ineq(g[:, 0], iu[jj, 2]),
+                L.add_ineq(g[:, 1], iu[jj, 0]),
+                L.add_ineq(g[:, 2], iu[jj, 1]),
             ]
         L.freeze()
         L.vals_G[self.sl_thrust] = -1.0
@@ -180,15 +185,15 @@ class CondensedTranscription:
             v = L.vals_G[self.sl_pt].reshape(n, NU)
             v[:, 0:3] = -m.axes
             v[:, 3] = m.cos_point
-        if s.glide_slope:
+        if self._has_glide:
             for comp, axis, scale in ((0, 2, -m.cot_glide), (1, 0, -1.0), (2, 1, -1.0)):
                 dst = L.vals_G[self.sl_glide[comp]]
-                np.take(self.Sr[axis].reshape(-1), self._tri_flat, out=dst)
+                np.take(self.Sr[axis].reshape(-1), self._glide_flat, out=dst)
                 dst *= scale
             rows = self.row_glide
-            L.h[rows[:, 0]] = m.cot_glide * Xh[1:, 2]
-            L.h[rows[:, 1]] = Xh[1:, 0]
-            L.h[rows[:, 2]] = Xh[1:, 1]
+            L.h[rows[:, 0]] = m.cot_glide * Xh[1:n, 2]
+            L.h[rows[:, 1]] = Xh[1:n, 0]
+            L.h[rows[:, 2]] = Xh[1:n, 1]
         L.commit()
 
     def extract(self, x: Array, xs_out: Array, us_out: Array) -> None:

@@ -7,8 +7,8 @@ Rows, in this order:
   (eq. 4.32 one step at a time, exact ZOH); ``[rs_N, vs_N] = target`` (eq. 4.7);
 * non-negative cone: slack lower/upper bounds (eq. 4.16), mass bounds (eq. 4.20, optional),
   dry-mass floor (optional), thrust pointing (eq. 4.71, optional);
-* SOC: thrust ``||taus_k|| <= sigmas_k`` (eq. 4.19, cone 4), glide slope on nodes 1..N
-  (eq. 4.66, cone 3, optional).
+* SOC: thrust ``||taus_k|| <= sigmas_k`` (eq. 4.19, cone 4), glide slope on nodes 1..N-1
+  (eq. 4.66, cone 3, optional; node N is the apex, fixed by the final condition).
 
 Cost ``dts * sum sigmas_k`` = delta-v / V (eq. 4.12/4.33). The banded KKT system of this
 form is what makes it 10-100x faster than the condensed one (solver-notes).
@@ -76,9 +76,12 @@ class SparseTranscription:
         # -- second-order cones ----------------------------------------------------------
         self.row_thrust = L.soc_rows(4, n)
         self.sl_thrust = L.add_ineq(self.row_thrust, iu[:, [3, 0, 1, 2]])
-        if structure.glide_slope:
-            self.row_glide = L.soc_rows(3, n)
-            self.sl_glide = L.add_ineq(self.row_glide, ix[1:][:, [2, 0, 1]])
+        if structure.glide_slope and n > 1:
+            # nodes 1..N-1: at node N, r_N = r_f is the cone's apex (implied by the final
+            # condition); keeping that cone would leave no strictly feasible point
+            self.row_glide = L.soc_rows(3, n - 1)
+            self.sl_glide = L.add_ineq(self.row_glide, ix[1:n][:, [2, 0, 1]])
+        self._has_glide = structure.glide_slope and n > 1
         L.freeze()
         self._write_constant_values()
 
@@ -95,7 +98,7 @@ class SparseTranscription:
         if self.structure.dry_mass_floor:
             L.vals_G[self.sl_dry] = -1.0
         L.vals_G[self.sl_thrust] = -1.0
-        if self.structure.glide_slope:
+        if self._has_glide:
             L.vals_G[self.sl_glide] = -1.0
         L.h[self.row_thrust.ravel()] = 0.0
 
@@ -126,8 +129,8 @@ class SparseTranscription:
             v[:, 3] = m.cos_point
             L.vals_G[self.sl_pt] = v.ravel()
             L.h[self.row_pt] = 0.0
-        if s.glide_slope:
-            g = L.vals_G[self.sl_glide].reshape(n, 3)
+        if self._has_glide:
+            g = L.vals_G[self.sl_glide].reshape(n - 1, 3)
             g[:, 0] = -m.cot_glide
             L.vals_G[self.sl_glide] = g.ravel()
         L.commit()
