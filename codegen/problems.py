@@ -100,8 +100,10 @@ def build_problem(structure: ProblemStructure) -> GuidanceProblem:
         cons += [z[1:] <= P["zs_hi"], z[1:] >= P["zs_lo"]]
     if st.dry_mass_floor:
         cons.append(z[-1] >= P["zs_dry"])
-    if st.glide_slope:  # eq. 4.66 on nodes 1..N, apex at the target (rs = 0)
-        cons.append(cp.SOC(P["cot_glide"] * r[2, 1:], r[0:2, 1:], axis=0))
+    if st.glide_slope and st.n_steps > 1:
+        # eq. 4.66 on nodes 1..N-1; node N is the apex (rs_N = 0 by the final condition),
+        # where the cone would leave no strictly feasible point
+        cons.append(cp.SOC(P["cot_glide"] * r[2, 1:-1], r[0:2, 1:-1], axis=0))
     if st.pointing:  # eq. 4.71
         cons.append(cp.multiply(P["cos_point"], sig) <= cp.sum(cp.multiply(P["axes"], tau), axis=0))
     prob = cp.Problem(cp.Minimize(P["dts"] * cp.sum(sig)), cons)

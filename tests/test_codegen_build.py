@@ -82,6 +82,9 @@ def test_phase_problems_are_dpp_and_match_hand(phase: str) -> None:
         assert "avr" in gp.params and GravityModel(pp.structure.gravity) is GravityModel.LTV
     else:
         assert {"axes", "cos_point", "cot_glide"} <= set(gp.params)
+    sched = pp.schedule()
+    if sched is not None:  # the first pass of the loose-to-tight pointing iteration (4.2.2)
+        pp.data.pointing_max_rad = sched.theta_rad(0)
     model, _ = gp.set_data(pp.data)
     gp.problem.solve(solver="CLARABEL")
     hand = GuidanceSolver(pp.structure, solver="ecos").solve(pp.data)

@@ -16,7 +16,7 @@ transcription see the same scaled problem:
   weight (eq. 4.33);
 * slack bounds ``sigmas + beta1 zs >= gamma1``, ``sigmas + beta2 zs <= gamma2`` (eq. 4.16);
   mass bounds ``zs_lo <= zs <= zs_hi`` on nodes 1..N (eq. 4.20); ``zs_dry`` (z_N floor);
-  glide slope ``||rs_xy|| <= cot_glide rs_z`` on nodes 1..N (eq. 4.66); pointing
+  glide slope ``||rs_xy|| <= cot_glide rs_z`` on nodes 1..N-1 (eq. 4.66); pointing
   ``cos_point_k sigmas_k <= axes_k . taus_k`` (eq. 4.71, per-node axis and angle).
 
 Because the discretisation is a parameter, one compiled artefact serves every dt (and
@@ -38,7 +38,7 @@ from flightsw.guidance.problem import GravityModel, ProblemStructure, SlackNode
 Array = np.ndarray
 
 #: Format version of the parameter layout; part of every definition hash.
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3
 
 
 def structure_dict(st: ProblemStructure) -> dict[str, Any]:
