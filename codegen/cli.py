@@ -19,8 +19,12 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from flightsw.errors import ConfigError
+
+if TYPE_CHECKING:
+    from flightsw.guidance.problem import ProblemData, ProblemStructure
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 PHASES = ("standalone", "mbp", "ap")
@@ -42,7 +46,7 @@ def _group(
     raise RuntimeError(f"command {name!r} exists without sub-commands")
 
 
-def _build_on_demand(structure, solver: str) -> Path:  # type: ignore[no-untyped-def]
+def _build_on_demand(structure: ProblemStructure, solver: str) -> Path:
     """Locator for the generated backends: build (or reuse) into the default cache."""
     from codegen.build import BuildError, build
 
@@ -98,8 +102,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     bc.set_defaults(func=cmd_bench)
 
 
-def structure_for(phase: str, file: str | None, dt: float | None):  # type: ignore[no-untyped-def]
-    """(structure, data, dt) of a phase from a file (see the module docstring)."""
+def structure_for(
+    phase: str, file: str | None, dt: float | None
+) -> tuple[ProblemStructure, ProblemData, float]:
+    """(structure, data, dt [s]) of a phase from a file (see the module docstring)."""
     from flightsw.mission.schema import read_toml
 
     if dt is not None and not (dt > 0.0 and dt < 1e3):
