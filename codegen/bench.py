@@ -210,3 +210,31 @@ def print_table(rows: list[dict[str, Any]]) -> None:
             f"{f(r.get('binary_MB'), '7.2f'):>7} {f(r.get('static_kB'), '9.0f'):>9}"
             + (f"  {r['note']}" if r.get("note") else "")
         )
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The same rows as a Markdown table (for docs/codegen.md)."""
+
+    def f(v: Any, fmt: str) -> str:
+        return format(v, fmt) if isinstance(v, int | float) and not math.isnan(v) else "-"
+
+    out = [
+        "| phase | dt [s] | N | solver | passes | cost [m/s] | cold [ms] | warm [ms/pass] "
+        "| generate [s] | compile [s] | source [MB] | binary [MB] | static [kB] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["status"] != "OK":
+            out.append(
+                f"| {r['phase']} | {r['dt_s']:g} | {r['N']} | {r['solver']} | "
+                f"{r['status']}: {r.get('note', '')} |||||||||"
+            )
+            continue
+        out.append(
+            f"| {r['phase']} | {r['dt_s']:g} | {r['N']} | {r['solver']} | {r['passes']} | "
+            f"{f(r.get('cost_m_s'), '.4f')} | {f(r.get('cold_ms'), '.1f')} | "
+            f"{f(r.get('warm_ms_per_pass'), '.1f')} | {f(r.get('generate_s'), '.1f')} | "
+            f"{f(r.get('compile_s'), '.1f')} | {f(r.get('source_MB'), '.2f')} | "
+            f"{f(r.get('binary_MB'), '.2f')} | {f(r.get('static_kB'), '.0f')} |"
+        )
+    return "\n".join(out)

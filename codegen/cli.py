@@ -99,6 +99,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     bc.add_argument("--repeats", type=int, default=2, help="runs of all passes per case")
     bc.add_argument("--out", default=None, help="cache directory")
     bc.add_argument("--json", action="store_true", help="print one JSON object")
+    bc.add_argument("--markdown", action="store_true", help="print a Markdown table")
     bc.set_defaults(func=cmd_bench)
 
 
@@ -183,7 +184,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``pinpoint bench codegen``."""
-    from codegen.bench import parse_list, print_table, run_bench
+    from codegen.bench import markdown_table, parse_list, print_table, run_bench
 
     rows = run_bench(
         scenario=args.scenario,
@@ -193,11 +194,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         max_nodes=args.max_nodes,
         repeats=args.repeats,
         out=args.out,
-        progress=not args.json,
+        progress=not (args.json or args.markdown),
     )
     if args.json:
         json.dump({"rows": rows}, sys.stdout)
         sys.stdout.write("\n")
+    elif args.markdown:
+        print(markdown_table(rows))
     else:
         print_table(rows)
     return EXIT_OK
