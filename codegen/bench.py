@@ -238,3 +238,63 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
             f"{f(r.get('binary_MB'), '.2f')} | {f(r.get('static_kB'), '.0f')} |"
         )
     return "\n".join(out)
+
+
+def ltv_pass_timing(
+    *,
+    scenario: str | None = None,
+    dt_s: float = 5.0,
+    repeats: int = 40,
+    out: str | None = None,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Min/median time of one late MBP LTV pass, one loaded solver, ``repeats`` solves.
+
+    The nominal is converged first with ECOS, then the same data is solved ``repeats``
+    times by each backend (hand ECOS and Clarabel through their Python packages; generated
+    ECOS and QOCO through the seam backend, building or reusing the artefact). Times are
+    the backends' solve times [ms]; for the generated ones also the C-side time.
+    """
+    import statistics
+
+    from codegen.build import build
+    from flightsw.guidance.generated_backend import GeneratedBackend
+    from flightsw.guidance.phases import mbp_problem
+    from flightsw.guidance.solver import GuidanceSolver
+    from flightsw.mission.scenario import load_scenario
+
+    pp = mbp_problem(load_scenario(scenario), dt_s=dt_s)
+    pp.solve_with(GuidanceSolver(pp.structure))
+    rows = []
+    for name in ("ecos", "clarabel", "generated-ecos", "generated-qoco"):
+        if name.startswith("generated-"):
+            solver = name.removeprefix("generated-")
+            art = build(pp.structure, solver, out=out, dt_s=dt_s, phase="mbp", progress=progress)
+            gs = GuidanceSolver(
+                pp.structure, backend=GeneratedBackend(solver, artifact_dir=art.directory)
+            )
+        else:
+            gs = GuidanceSolver(pp.structure, solver=name)
+        gs.transcription.fill(pp.data)
+        walls, cs, iters = [], [], 0
+        gs.backend.solve(gs.transcription)  # setup solve
+        for _ in range(repeats):
+            r = gs.backend.solve(gs.transcription)
+            walls.append(r.solve_time_s)
+            cs.append(r.info.get("c_time_s", r.solve_time_s))
+            iters = r.iterations
+        res = gs.solve(pp.data)
+        rows.append(
+            {
+                "solver": name,
+                "N": pp.structure.n_steps,
+                "dt_s": dt_s,
+                "status": res.status.name,
+                "cost_m_s": res.cost_m_s,
+                "iterations": iters,
+                "min_ms": 1e3 * min(walls),
+                "median_ms": 1e3 * statistics.median(walls),
+                "c_min_ms": 1e3 * min(cs),
+            }
+        )
+    return rows

@@ -100,6 +100,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     bc.add_argument("--out", default=None, help="cache directory")
     bc.add_argument("--json", action="store_true", help="print one JSON object")
     bc.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    bc.add_argument(
+        "--ltv-pass",
+        action="store_true",
+        help="only time one late MBP LTV pass per solver (min/median of --repeats)",
+    )
     bc.set_defaults(func=cmd_bench)
 
 
@@ -184,7 +189,32 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``pinpoint bench codegen``."""
-    from codegen.bench import markdown_table, parse_list, print_table, run_bench
+    from codegen.bench import ltv_pass_timing, markdown_table, parse_list, print_table, run_bench
+
+    if args.ltv_pass:
+        dts = parse_list(args.mbp_dt, "--mbp-dt", float)
+        rows = ltv_pass_timing(
+            scenario=args.scenario,
+            dt_s=dts[0],
+            repeats=max(args.repeats, 5),
+            out=args.out,
+            progress=not args.json,
+        )
+        if args.json:
+            json.dump({"rows": rows}, sys.stdout)
+            sys.stdout.write("\n")
+            return EXIT_OK
+        print(
+            f"MBP dt = {dts[0]:g} s, N = {rows[0]['N']}: one late LTV pass, "
+            f"{max(args.repeats, 5)} solves"
+        )
+        for r in rows:
+            print(
+                f"  {r['solver']:16} {r['status']:4} cost {r['cost_m_s']:.6f} m/s, "
+                f"{r['iterations']} it, min {r['min_ms']:.2f} ms (C {r['c_min_ms']:.2f}), "
+                f"median {r['median_ms']:.2f} ms"
+            )
+        return EXIT_OK
 
     rows = run_bench(
         scenario=args.scenario,
