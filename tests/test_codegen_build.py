@@ -8,7 +8,6 @@ the QOCO patch anchors, clear one-sentence failures, status mapping and CLI inpu
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import sys
 from pathlib import Path
@@ -210,31 +209,24 @@ def test_flightsw_never_imports_cvxpy_or_codegen() -> None:
 
 @pytest.mark.slow
 def test_unpatched_qoco_fails_on_resolve(tmp_path: Path, monkeypatch) -> None:
-    """Without the KKT reset the second solve of one workspace fails (the issue's finding)."""
+    """Without the KKT reset a QOCO workspace is poisoned after a solve that ends far from
+    an optimum: every later solve fails (status 3), even for feasible data. Patched, the
+    same sequence recovers (``test_infeasible_gives_infeasible``)."""
+    from flightsw.guidance.generated_backend import GeneratedBackend
+
     monkeypatch.setattr(cb, "patch_qoco", lambda d: None)
     monkeypatch.setattr(cb, "PATCH_VERSION", -1)
-    st, data = mars(9.0)
+    st, ok = mars(9.0)
+    _, bad = mars(9.0, thrust_max=0.31 * 16573.0, thrust_min=0.3 * 16573.0)
     art = cb.build(st, "qoco", out=tmp_path, progress=False)
-    sys.path.insert(0, str(art.search_path))
-    try:
-        m = importlib.import_module(f"{art.module_name}.cpg_module")
-    finally:
-        sys.path.remove(str(art.search_path))
-    model = ScaledModel(st)
-    model.fill(data)
-    f = ParameterFiller(st)
-    changed = f.fill(model)
-    m.set_solver_default_settings()
-    upd, par = m.cpg_updated(), m.cpg_params()
-    for name in f.shapes:
-        setattr(par, name, float(f.buffers[name][0]) if f.shapes[name] == () else f.buffers[name])
-        setattr(upd, name, name in changed)
-    first = m.solve(upd, par).cpg_info
-    for name in f.shapes:
-        setattr(upd, name, False)
-    second = m.solve(upd, par).cpg_info
-    assert first.status == 1
-    assert second.status != 1 or abs(second.obj_val - first.obj_val) > 1e-6 * abs(first.obj_val)
+    gen = GuidanceSolver(st, backend=GeneratedBackend("qoco", artifact_dir=art.directory))
+    hand = GuidanceSolver(st, solver="ecos")
+    assert hand.solve(bad).status is SolveStatus.INFEASIBLE
+    assert gen.solve(ok).status is SolveStatus.OK  # first solve: fresh KKT matrix
+    assert not gen.solve(bad).status.usable
+    after = [gen.solve(ok) for _ in range(2)]
+    assert hand.solve(ok).status is SolveStatus.OK
+    assert all(r.status is not SolveStatus.OK for r in after), [r.raw_status for r in after]
 
 
 @pytest.mark.slow

@@ -204,21 +204,26 @@ def _ten_instances() -> list[ProblemData]:
 def test_ten_consecutive_solves_on_one_module(solvers, name: str) -> None:
     """The QOCO re-solve regression: one loaded module, ten different instances.
 
-    As bundled with cvxpygen 1.0.2, QOCO's second solve on a reused workspace factors the
-    KKT system with the previous solve's Nesterov-Todd block and fails (status 3).
+    As bundled with cvxpygen 1.0.2, QOCO starts every solve from the KKT matrix left by
+    the previous one (stale Nesterov-Todd block). After a solve that ends far from an
+    optimum (here an infeasible instance as the fourth solve) every later solve of the
+    unpatched module fails with status 3, even for feasible data; so this sequence fails
+    without the fix of codegen/build.py.
     """
     gen, ref = solvers[name], solvers["hand-ecos"]
+    seq = _ten_instances()
+    seq.insert(3, mars_like(8.1, 2000.0, 1500.0, 100.0, -75.0, 1905.0, 4.0, 100.0, 0.31))
     seen = 0
-    for d in _ten_instances():
+    for i, d in enumerate(seq):
         r = ref.solve(d)
         if r.status is SolveStatus.INFEASIBLE:
             assert not gen.solve(d).status.usable
             continue
-        _compare(r, gen.solve(d), f"{name} solve {seen}")
+        _compare(r, gen.solve(d), f"{name} solve {i}")
         seen += 1
-    assert seen >= 5
+    assert seen >= 8
     # the same parameters again (nothing flagged as changed) must give the same answer
-    d = _ten_instances()[0]
+    d = seq[0]
     a = gen.solve(d).cost_m_s
     b = gen.solve(d).cost_m_s
     assert a == pytest.approx(b, rel=1e-9)
