@@ -53,10 +53,12 @@ def instances(draw, *, feasible: bool = True, pointing: bool | None = None):
     # keep a horizontal offset: the purely vertical 1-D problem is the known degenerate
     # case where the relaxation need not be lossless (Acikmese & Blackmore 2011)
     sign = draw(st.sampled_from([-1.0, 1.0]))
-    r0 = [sign * draw(st.floats(150.0, 600.0)), draw(st.floats(-600.0, 600.0)),
-          draw(st.floats(800.0, 2000.0))]
-    v0 = [draw(st.floats(-15.0, 15.0)), draw(st.floats(-15.0, 15.0)),
-          draw(st.floats(-25.0, 0.0))]
+    r0 = [
+        sign * draw(st.floats(150.0, 600.0)),
+        draw(st.floats(-600.0, 600.0)),
+        draw(st.floats(800.0, 2000.0)),
+    ]
+    v0 = [draw(st.floats(-15.0, 15.0)), draw(st.floats(-15.0, 15.0)), draw(st.floats(-25.0, 0.0))]
     glide = draw(st.booleans())
     point = draw(st.booleans()) if pointing is None else pointing
     s = ProblemStructure(
@@ -68,9 +70,18 @@ def instances(draw, *, feasible: bool = True, pointing: bool | None = None):
         slack_node=draw(st.sampled_from(["start", "end"])),
     )
     data = ProblemData(
-        s, dt_s=tf / n, r0_m=r0, v0_m_s=v0, m0_kg=m0, rf_m=[0.0, 0.0, 0.0],
-        vf_m_s=[0.0, 0.0, -draw(st.floats(0.0, 2.0))], thrust_min_N=t_min,
-        thrust_max_N=t_max, isp_s=isp, g0_m_s2=9.80665, g_m_s2=[0.0, 0.0, g],
+        s,
+        dt_s=tf / n,
+        r0_m=r0,
+        v0_m_s=v0,
+        m0_kg=m0,
+        rf_m=[0.0, 0.0, 0.0],
+        vf_m_s=[0.0, 0.0, -draw(st.floats(0.0, 2.0))],
+        thrust_min_N=t_min,
+        thrust_max_N=t_max,
+        isp_s=isp,
+        g0_m_s2=9.80665,
+        g_m_s2=[0.0, 0.0, g],
         glide_slope_rad=math.radians(draw(st.floats(2.0, 20.0))),
         pointing_max_rad=math.radians(draw(st.floats(40.0, 80.0))),
         dry_mass_kg=0.5 * m0,
@@ -99,8 +110,13 @@ def cvxpy_reference(data: ProblemData) -> tuple[str, float]:
     g = data.g_m_s2[0]
     L = max(np.linalg.norm(data.r0_m), 1.0)  # km-like units keep cvxpy's solver accurate
     V = 10.0
-    cons = [r[0] == data.r0_m / L, v[0] == data.v0_m_s / V, z[0] == math.log(data.m0_kg),
-            r[n] == data.rf_m / L, v[n] == data.vf_m_s / V]
+    cons = [
+        r[0] == data.r0_m / L,
+        v[0] == data.v0_m_s / V,
+        z[0] == math.log(data.m0_kg),
+        r[n] == data.rf_m / L,
+        v[n] == data.vf_m_s / V,
+    ]
     for k in range(n):
         acc = tau[k] + g
         cons += [
@@ -145,9 +161,11 @@ def test_condensed_equals_sparse_and_cvxpy(inst):
         assert cd_res.status is SolveStatus.INFEASIBLE
         assert status == cp.INFEASIBLE
         return
-    assert sp_res.status is SolveStatus.OK, sp_res.message
-    assert cd_res.status is SolveStatus.OK, cd_res.message
-    assert cl_res.status is SolveStatus.OK, cl_res.message
+    # usable = OK, or OK_INACCURATE that passed the independent check (ECOS reports
+    # "close to optimal" on a few draws with the redundant mass bounds of eq. 4.20)
+    for res in (sp_res, cd_res, cl_res):
+        assert res.status.usable, res.message
+        assert res.check.ok
     c = sp_res.cost_m_s
     assert cd_res.cost_m_s == pytest.approx(c, rel=1e-6)
     assert cl_res.cost_m_s == pytest.approx(c, rel=1e-6)
@@ -170,9 +188,19 @@ def test_relaxation_is_lossless_and_resimulation_reproduces_states(inst):
     assert res.status is SolveStatus.OK
     tr = res.trajectory
     tau_norm = np.linalg.norm(tr.tau_m_s2, axis=1)
-    # Acikmese & Ploen 2007: ||tau_k|| = sigma_k at the optimum (to solver tolerance)
-    # (the gap shrinks with the solver tolerance: 4e-5 at ECOS 1e-8, 4e-9 at 1e-10)
-    assert np.max(np.abs(tau_norm - tr.sigma_m_s2)) < 1e-4 * np.max(tr.sigma_m_s2)
+    # Acikmese & Ploen 2007: ||tau_k|| = sigma_k at the optimum, to solver tolerance (the gap
+    # shrinks with it: 4e-5 at ECOS 1e-8, 4e-9 at 1e-10). The discrete relaxation has one
+    # known exception: an isolated node whose sigma sits on its lower (throttle-floor)
+    # bound, eq. 4.16, may carry ||tau|| < sigma (about 1 % of these draws, node 0).
+    gap = np.abs(tau_norm - tr.sigma_m_s2) / np.max(tr.sigma_m_s2)
+    lossy = np.flatnonzero(gap > 1e-4)
+    assert lossy.size <= 1
+    if lossy.size:
+        k = int(lossy[0])
+        i = k if data.structure.slack_node.value == "start" else k + 1
+        z1, _, mu1, _ = data.z_bounds(np.array([i * data.dt_s]))
+        lower = mu1[0] * (1.0 - (math.log(tr.mass_kg[i]) - z1[0]))
+        assert tr.sigma_m_s2[k] == pytest.approx(lower, rel=1e-6)
     # re-simulate the ZOH controls through the exact continuous dynamics (closed form)
     dt, g, a = data.dt_s, data.g_m_s2[0], data.alpha_s_m
     r, v, z = data.r0_m.copy(), data.v0_m_s.copy(), data.z0
@@ -194,11 +222,21 @@ def test_refill_in_place_equals_fresh_build(inst_a, inst_b, formulation):
     _, data_b = inst_b
     # give b the structure of a (the layout depends only on the structure)
     data_b = ProblemData(
-        s_a, dt_s=data_b.dt_s, r0_m=data_b.r0_m, v0_m_s=data_b.v0_m_s, m0_kg=data_b.m0_kg,
-        rf_m=data_b.rf_m, vf_m_s=data_b.vf_m_s, thrust_min_N=data_b.thrust_min_N,
-        thrust_max_N=data_b.thrust_max_N, isp_s=data_b.isp_s, g0_m_s2=data_b.g0_m_s2,
-        g_m_s2=data_b.g_m_s2[0], glide_slope_rad=data_b.glide_slope_rad,
-        pointing_max_rad=data_b.pointing_max_rad, dry_mass_kg=data_b.dry_mass_kg,
+        s_a,
+        dt_s=data_b.dt_s,
+        r0_m=data_b.r0_m,
+        v0_m_s=data_b.v0_m_s,
+        m0_kg=data_b.m0_kg,
+        rf_m=data_b.rf_m,
+        vf_m_s=data_b.vf_m_s,
+        thrust_min_N=data_b.thrust_min_N,
+        thrust_max_N=data_b.thrust_max_N,
+        isp_s=data_b.isp_s,
+        g0_m_s2=data_b.g0_m_s2,
+        g_m_s2=data_b.g_m_s2[0],
+        glide_slope_rad=data_b.glide_slope_rad,
+        pointing_max_rad=data_b.pointing_max_rad,
+        dry_mass_kg=data_b.dry_mass_kg,
     )
     reused = make_transcription(s_a, formulation)
     reused.fill(data_a)
@@ -209,8 +247,7 @@ def test_refill_in_place_equals_fresh_build(inst_a, inst_b, formulation):
     fresh = make_transcription(s_a, formulation)
     fresh.fill(data_b)
     F = fresh.layout
-    assert buffers == (L.A.data.ctypes.data, L.G.data.ctypes.data, L.h.ctypes.data,
-                       L.b.ctypes.data)
+    assert buffers == (L.A.data.ctypes.data, L.G.data.ctypes.data, L.h.ctypes.data, L.b.ctypes.data)
     for old, new in zip(pattern, (L.A.indices, L.A.indptr, L.G.indices, L.G.indptr), strict=True):
         np.testing.assert_array_equal(old, new)
     np.testing.assert_array_equal(L.A.indices, F.A.indices)
@@ -240,8 +277,11 @@ def test_s_u_columns_are_impulse_responses(inst):
 
 
 @settings(max_examples=6, deadline=None)
-@given(instances(feasible=False), st.sampled_from(["sparse", "condensed"]),
-       st.sampled_from(["ecos", "clarabel"]))
+@given(
+    instances(feasible=False),
+    st.sampled_from(["sparse", "condensed"]),
+    st.sampled_from(["ecos", "clarabel"]),
+)
 def test_infeasible_draws_return_infeasible(inst, formulation, solver):
     _, data = inst
     res = _solve(data, formulation, solver)
@@ -269,16 +309,25 @@ class _SpyBackend:
 def _mars() -> ProblemData:
     s = ProblemStructure(n_steps=27, glide_slope=True)
     return ProblemData(
-        s, dt_s=3.0, r0_m=[2000, 0, 1500], v0_m_s=[100, 0, -75], m0_kg=1905,
-        rf_m=[0, 0, 0], vf_m_s=[0, 0, 0], thrust_min_N=4971.9, thrust_max_N=13258.4,
-        isp_s=200.48, g0_m_s2=9.807, g_m_s2=[0, 0, -3.7114],
+        s,
+        dt_s=3.0,
+        r0_m=[2000, 0, 1500],
+        v0_m_s=[100, 0, -75],
+        m0_kg=1905,
+        rf_m=[0, 0, 0],
+        vf_m_s=[0, 0, 0],
+        thrust_min_N=4971.9,
+        thrust_max_N=13258.4,
+        isp_s=200.48,
+        g0_m_s2=9.807,
+        g_m_s2=[0, 0, -3.7114],
         glide_slope_rad=math.radians(4.0),
     )
 
 
-@pytest.mark.parametrize("field,value", [("r0_m", [np.nan, 0, 1500]),
-                                         ("g_m_s2", [0, 0, np.inf]),
-                                         ("m0_kg", -1.0)])
+@pytest.mark.parametrize(
+    "field,value", [("r0_m", [np.nan, 0, 1500]), ("g_m_s2", [0, 0, np.inf]), ("m0_kg", -1.0)]
+)
 def test_non_finite_or_out_of_range_input_is_rejected_before_the_solver(field, value):
     data = _mars()
     setattr(data, field, np.asarray(value, dtype=float) if isinstance(value, list) else value)

@@ -71,10 +71,21 @@ class EcosBackend:
 
     name = "ecos"
 
-    def __init__(self, *, max_iters: int = 200, feastol: float = 1e-8, abstol: float = 1e-8,
-                 reltol: float = 1e-8) -> None:
-        self.options = {"max_iters": max_iters, "feastol": feastol, "abstol": abstol,
-                        "reltol": reltol, "verbose": False}
+    def __init__(
+        self,
+        *,
+        max_iters: int = 200,
+        feastol: float = 1e-8,
+        abstol: float = 1e-8,
+        reltol: float = 1e-8,
+    ) -> None:
+        self.options = {
+            "max_iters": max_iters,
+            "feastol": feastol,
+            "abstol": abstol,
+            "reltol": reltol,
+            "verbose": False,
+        }
 
     def solve(self, transcription: HasLayout) -> BackendResult:
         import ecos
@@ -85,8 +96,12 @@ class EcosBackend:
         try:
             sol = ecos.solve(L.c, L.G, L.h, dims, L.A, L.b, **self.options)
         except (ValueError, TypeError) as exc:  # ECOS refuses malformed data
-            return BackendResult(SolveStatus.INPUT_REJECTED, np.full(L.n, np.nan),
-                                 solve_time_s=time.perf_counter() - t0, raw_status=str(exc))
+            return BackendResult(
+                SolveStatus.INPUT_REJECTED,
+                np.full(L.n, np.nan),
+                solve_time_s=time.perf_counter() - t0,
+                raw_status=str(exc),
+            )
         wall = time.perf_counter() - t0
         info = sol["info"]
         flag = int(info["exitFlag"])
@@ -175,6 +190,7 @@ def make_backend(name: str, **options: Any) -> Backend:
     try:
         factory = _REGISTRY[name]
     except KeyError:
-        raise ConfigError(f"unknown solver {name!r}; allowed: {', '.join(_REGISTRY)}",
-                          key="solver") from None
+        raise ConfigError(
+            f"unknown solver {name!r}; allowed: {', '.join(_REGISTRY)}", key="solver"
+        ) from None
     return factory(**options)

@@ -21,8 +21,13 @@ from typing import Any
 from flightsw.errors import ConfigError
 
 #: thesis Table 6.1 (MBP) and 6.2 (AP): dt -> (execution [s], memory [MB])
-THESIS_MBP = {5.0: (0.852, 34), 4.0: (1.305, 51), 3.0: (2.612, 89), 2.0: (6.514, 258),
-              1.0: (52.152, 1024)}
+THESIS_MBP = {
+    5.0: (0.852, 34),
+    4.0: (1.305, 51),
+    3.0: (2.612, 89),
+    2.0: (6.514, 258),
+    1.0: (52.152, 1024),
+}
 THESIS_AP = {1.0: (0.034, 5), 0.5: (0.160, 17), 0.1: (8.642, 642)}
 
 
@@ -60,8 +65,9 @@ def _reset_hwm() -> bool:
         return False
 
 
-def _run_case(conn, scenario: str | None, phase: str, dt: float, formulation: str,
-              solver: str, m0_ap: float) -> None:
+def _run_case(
+    conn, scenario: str | None, phase: str, dt: float, formulation: str, solver: str, m0_ap: float
+) -> None:
     from flightsw.guidance.phases import ap_problem, mbp_problem
     from flightsw.guidance.solver import GuidanceSolver
     from flightsw.mission.scenario import load_scenario
@@ -76,19 +82,21 @@ def _run_case(conn, scenario: str | None, phase: str, dt: float, formulation: st
     wall = time.perf_counter() - t0
     hwm = _proc_kb("VmHWM")
     tr = res.trajectory
-    conn.send({
-        "status": res.status.label,
-        "passes": len(res.passes),
-        "converged": res.converged,
-        "solve_s": res.solve_time_s,
-        "wall_s": wall,
-        "iterations": res.solver_iterations,
-        "peak_mb": (hwm - rss0) / 1024.0 if (reset and hwm > 0 and rss0 > 0) else None,
-        "n_steps": prob.structure.n_steps,
-        "nnz": gs.transcription.layout.nnz,
-        "cost_m_s": res.final.cost_m_s,
-        "fuel_kg": tr.fuel_kg if tr is not None else None,
-    })
+    conn.send(
+        {
+            "status": res.status.label,
+            "passes": len(res.passes),
+            "converged": res.converged,
+            "solve_s": res.solve_time_s,
+            "wall_s": wall,
+            "iterations": res.solver_iterations,
+            "peak_mb": (hwm - rss0) / 1024.0 if (reset and hwm > 0 and rss0 > 0) else None,
+            "n_steps": prob.structure.n_steps,
+            "nnz": gs.transcription.layout.nnz,
+            "cost_m_s": res.final.cost_m_s,
+            "fuel_kg": tr.fuel_kg if tr is not None else None,
+        }
+    )
     conn.close()
 
 
@@ -102,8 +110,17 @@ def _ap_mass(scenario: str | None) -> float:
     return float(res.trajectory.mass_kg[-1])
 
 
-def run_bench(*, scenario: str | None, formulations, solvers, phases, mbp_dts, ap_dts,
-              max_seconds: float, progress: bool = True) -> list[dict[str, Any]]:
+def run_bench(
+    *,
+    scenario: str | None,
+    formulations,
+    solvers,
+    phases,
+    mbp_dts,
+    ap_dts,
+    max_seconds: float,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
     """Run every case with the wall-time cap; returns one row per case (also skipped)."""
     import ecos  # noqa: F401  (imported before fork: children start warm)
     import scipy.linalg  # noqa: F401
@@ -122,8 +139,12 @@ def run_bench(*, scenario: str | None, formulations, solvers, phases, mbp_dts, a
     bar = tqdm(cases, disable=not progress, file=sys.stderr, desc="bench guidance", unit="case")
     for phase, dt, formulation, solver in bar:
         bar.set_postfix_str(f"{phase} dt={dt:g} {formulation}/{solver}")
-        row: dict[str, Any] = {"phase": phase, "dt_s": dt, "formulation": formulation,
-                               "solver": solver}
+        row: dict[str, Any] = {
+            "phase": phase,
+            "dt_s": dt,
+            "formulation": formulation,
+            "solver": solver,
+        }
         thesis = (THESIS_MBP if phase == "mbp" else THESIS_AP).get(dt)
         row["thesis_s"], row["thesis_mb"] = thesis if thesis else (None, None)
         combo = (phase, formulation, solver)
@@ -133,8 +154,9 @@ def run_bench(*, scenario: str | None, formulations, solvers, phases, mbp_dts, a
             rows.append(row)
             continue
         parent, child = ctx.Pipe(duplex=False)
-        p = ctx.Process(target=_run_case,
-                        args=(child, scenario, phase, dt, formulation, solver, m0_ap))
+        p = ctx.Process(
+            target=_run_case, args=(child, scenario, phase, dt, formulation, solver, m0_ap)
+        )
         p.start()
         child.close()
         if parent.poll(max_seconds):
@@ -162,21 +184,27 @@ def print_table(rows: list[dict[str, Any]], max_seconds: float) -> None:
     """Human-readable table with the thesis columns and the sparse/condensed ratios."""
     print("Guidance benchmark: solver time summed over all passes; peak memory = RSS high-water")
     print("mark added by build + solves (fresh process per case). Thesis: Intel i7-3630QM.")
-    hdr = (f"{'phase':<5} {'dt[s]':>5} {'N':>5} {'form':<9} {'solver':<8} {'status':<9} "
-           f"{'pass':>4} {'solve[s]':>9} {'wall[s]':>8} {'peakMB':>7} {'fuel[kg]':>9} "
-           f"{'thesis[s]':>9} {'thesisMB':>8}")
+    hdr = (
+        f"{'phase':<5} {'dt[s]':>5} {'N':>5} {'form':<9} {'solver':<8} {'status':<9} "
+        f"{'pass':>4} {'solve[s]':>9} {'wall[s]':>8} {'peakMB':>7} {'fuel[kg]':>9} "
+        f"{'thesis[s]':>9} {'thesisMB':>8}"
+    )
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
-        print(f"{r['phase']:<5} {r['dt_s']:>5g} {_fmt(r.get('n_steps'), '>5d')} "
-              f"{r['formulation']:<9} {r['solver']:<8} {r['status']:<9} "
-              f"{_fmt(r.get('passes'), '>4d')} {_fmt(r.get('solve_s'), '>9.4f')} "
-              f"{_fmt(r.get('wall_s'), '>8.3f')} {_fmt(r.get('peak_mb'), '>7.1f')} "
-              f"{_fmt(r.get('fuel_kg'), '>9.3f')} {_fmt(r.get('thesis_s'), '>9.3f')} "
-              f"{_fmt(r.get('thesis_mb'), '>8d')}")
+        print(
+            f"{r['phase']:<5} {r['dt_s']:>5g} {_fmt(r.get('n_steps'), '>5d')} "
+            f"{r['formulation']:<9} {r['solver']:<8} {r['status']:<9} "
+            f"{_fmt(r.get('passes'), '>4d')} {_fmt(r.get('solve_s'), '>9.4f')} "
+            f"{_fmt(r.get('wall_s'), '>8.3f')} {_fmt(r.get('peak_mb'), '>7.1f')} "
+            f"{_fmt(r.get('fuel_kg'), '>9.3f')} {_fmt(r.get('thesis_s'), '>9.3f')} "
+            f"{_fmt(r.get('thesis_mb'), '>8d')}"
+        )
     for r in rows:
         if r.get("note"):
-            print(f"note: {r['phase']} dt={r['dt_s']:g} {r['formulation']}/{r['solver']}: {r['note']}")
+            print(
+                f"note: {r['phase']} dt={r['dt_s']:g} {r['formulation']}/{r['solver']}: {r['note']}"
+            )
     print("\nsparse/condensed solver-time ratio (lower = sparse faster):")
     by = {(r["phase"], r["dt_s"], r["formulation"], r["solver"]): r for r in rows}
     for (phase, dt, form, solver), r in by.items():
@@ -188,5 +216,7 @@ def print_table(rows: list[dict[str, Any]], max_seconds: float) -> None:
         if c.get("solve_s"):
             print(f"  {phase} dt={dt:g} {solver}: {r['solve_s'] / c['solve_s']:.4f}")
         else:
-            print(f"  {phase} dt={dt:g} {solver}: condensed {c['status']} "
-                  f"(> {max_seconds:g} s), sparse {r['solve_s']:.4f} s")
+            print(
+                f"  {phase} dt={dt:g} {solver}: condensed {c['status']} "
+                f"(> {max_seconds:g} s), sparse {r['solve_s']:.4f} s"
+            )

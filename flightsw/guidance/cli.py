@@ -25,7 +25,9 @@ from flightsw.guidance.status import SolveStatus
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
 
 
-def _group(sub: argparse._SubParsersAction, name: str, help_text: str) -> argparse._SubParsersAction:
+def _group(
+    sub: argparse._SubParsersAction, name: str, help_text: str
+) -> argparse._SubParsersAction:
     """The sub-command group ``name`` (created once, shared if another package made it)."""
     parser = sub.choices.get(name)
     if parser is None:
@@ -58,8 +60,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     bp.add_argument("--phase", choices=("mbp", "ap", "all"), default="all")
     bp.add_argument("--mbp-dt", default="5,4,3,2,1", help="MBP node spacings [s]")
     bp.add_argument("--ap-dt", default="1,0.5,0.1", help="AP node spacings [s]")
-    bp.add_argument("--max-seconds", type=float, default=60.0,
-                    help="wall-time cap per case; slower cases are stopped and reported")
+    bp.add_argument(
+        "--max-seconds",
+        type=float,
+        default=60.0,
+        help="wall-time cap per case; slower cases are stopped and reported",
+    )
     bp.add_argument("--json", action="store_true", help="print one JSON object")
     bp.set_defaults(func=cmd_bench)
 
@@ -82,8 +88,18 @@ def phase_json(res: IterationResult) -> dict[str, Any]:
     }
     tr = final.trajectory
     if tr is None or not final.status.usable:
-        out.update(fuel_kg=None, final_mass_kg=None, delta_v_m_s=None, t_s=None, r_m=None,
-                   v_m_s=None, mass_kg=None, thrust_N=None, sigma=None, frame=None)
+        out.update(
+            fuel_kg=None,
+            final_mass_kg=None,
+            delta_v_m_s=None,
+            t_s=None,
+            r_m=None,
+            v_m_s=None,
+            mass_kg=None,
+            thrust_N=None,
+            sigma=None,
+            frame=None,
+        )
         return out
     out.update(
         fuel_kg=tr.fuel_kg,
@@ -129,9 +145,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
         if args.plot and res.trajectory is not None and status.usable:
             from flightsw.guidance.plots import plot_trajectory
 
-            doc["plots"] = [str(p) for p in plot_trajectory(
-                res.trajectory, args.plot, title=args.file,
-                thrust_bounds_N=(cfg.thrust_min, cfg.thrust_max))]
+            doc["plots"] = [
+                str(p)
+                for p in plot_trajectory(
+                    res.trajectory,
+                    args.plot,
+                    title=args.file,
+                    thrust_bounds_N=(cfg.thrust_min, cfg.thrust_max),
+                )
+            ]
         _report(args, doc, {"standalone": res})
         return _exit_code(status)
 
@@ -167,14 +189,22 @@ def cmd_solve(args: argparse.Namespace) -> int:
             if tr is None or not res.status.usable:
                 continue
             up = tr.r_m / np.linalg.norm(tr.r_m, axis=1)[:, None] if tr.frame == "I" else None
-            files += plot_trajectory(tr, args.plot, prefix=f"{name}_", title=name.upper(),
-                                     thrust_bounds_N=bounds, up_axis=up)
+            files += plot_trajectory(
+                tr,
+                args.plot,
+                prefix=f"{name}_",
+                title=name.upper(),
+                thrust_bounds_N=bounds,
+                up_axis=up,
+            )
         doc["plots"] = [str(p) for p in files]
     _report(args, doc, phases)
     return _exit_code(plan.status)
 
 
-def _report(args: argparse.Namespace, doc: dict[str, Any], phases: dict[str, IterationResult]) -> None:
+def _report(
+    args: argparse.Namespace, doc: dict[str, Any], phases: dict[str, IterationResult]
+) -> None:
     if args.json:
         json.dump(doc, sys.stdout)
         sys.stdout.write("\n")
@@ -182,18 +212,24 @@ def _report(args: argparse.Namespace, doc: dict[str, Any], phases: dict[str, Ite
     print(f"status: {doc['status']}")
     for name, res in phases.items():
         f = res.final
-        line = (f"[{name}] {f.status.label}: {len(res.passes)} pass(es), "
-                f"{res.solver_iterations} solver iterations, {res.solve_time_s * 1e3:.1f} ms")
+        line = (
+            f"[{name}] {f.status.label}: {len(res.passes)} pass(es), "
+            f"{res.solver_iterations} solver iterations, {res.solve_time_s * 1e3:.1f} ms"
+        )
         print(line)
         for j, p in enumerate(res.passes):
-            print(f"    pass {j + 1}: cost {p.cost_m_s:.6f} m/s, {p.iterations} it, "
-                  f"{p.solve_time_s * 1e3:.1f} ms, {p.status.label}")
+            print(
+                f"    pass {j + 1}: cost {p.cost_m_s:.6f} m/s, {p.iterations} it, "
+                f"{p.solve_time_s * 1e3:.1f} ms, {p.status.label}"
+            )
         if f.message:
             print(f"    {f.message}")
         tr = f.trajectory
         if tr is not None and f.status.usable:
-            print(f"    delta-v {f.cost_m_s:.4f} m/s, fuel {tr.fuel_kg:.3f} kg, final mass "
-                  f"{tr.mass_kg[-1]:.3f} kg, frame {tr.frame}, N = {len(tr.t_s) - 1}")
+            print(
+                f"    delta-v {f.cost_m_s:.4f} m/s, fuel {tr.fuel_kg:.3f} kg, final mass "
+                f"{tr.mass_kg[-1]:.3f} kg, frame {tr.frame}, N = {len(tr.t_s) - 1}"
+            )
     if doc.get("fuel_kg") is not None and len(phases) > 1:
         print(f"total fuel {doc['fuel_kg']:.3f} kg, delta-v {doc['delta_v_m_s']:.3f} m/s")
     for p in doc.get("plots", []):

@@ -22,7 +22,7 @@ import numpy as np
 from flightsw.guidance.discretisation import NU, NX
 from flightsw.guidance.layout import ConicLayout
 from flightsw.guidance.model import ScaledModel
-from flightsw.guidance.problem import Array, ProblemStructure, SlackNode
+from flightsw.guidance.problem import Array, ProblemStructure
 
 
 class CondensedTranscription:
@@ -51,9 +51,7 @@ class CondensedTranscription:
         self.layout = L
         # -- equalities: final position and velocity (eq. 4.90) ---------------------------
         self.row_xf = L.eq_rows(6)
-        self.sl_xf = [
-            L.add_eq(np.full(n, self.row_xf[r]), iu[:, r % 3]) for r in range(6)
-        ]
+        self.sl_xf = [L.add_eq(np.full(n, self.row_xf[r]), iu[:, r % 3]) for r in range(6)]
         self._last_flat = (n - 1) * n + np.arange(n)
         # -- slack bounds (eq. 4.96) ------------------------------------------------------
         m = self.model

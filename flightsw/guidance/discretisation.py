@@ -98,9 +98,7 @@ def _taylor_expm(M: Array, order: int) -> Array:
     return out
 
 
-def simulate_discrete(
-    disc: Discretisation, x0: Array, u: Array, out: Array | None = None
-) -> Array:
+def simulate_discrete(disc: Discretisation, x0: Array, u: Array, out: Array | None = None) -> Array:
     """States x_0..x_N (N+1, 7) from x_0 and controls u (N, 4) through ``disc``."""
     n = disc.n_steps
     x = np.empty((n + 1, NX)) if out is None else out

@@ -29,7 +29,8 @@ from flightsw.guidance.scaling import Scaling
 _A_BASE = [(i, i) for i in range(7)] + [(i, 3 + i) for i in range(3)]
 _A_LTV = [(3 + i, i) for i in range(3)]
 #: structural non-zeros of B_k: r<-tau, v<-tau, z<-sigma
-B_PATTERN = tuple(zip(*([(i, i) for i in range(3)] + [(3 + i, i) for i in range(3)] + [(6, 3)]), strict=True))
+_B_ENTRIES = [(i, i) for i in range(3)] + [(3 + i, i) for i in range(3)] + [(6, 3)]
+B_PATTERN = (tuple(e[0] for e in _B_ENTRIES), tuple(e[1] for e in _B_ENTRIES))
 
 
 def a_pattern(structure: ProblemStructure) -> tuple[tuple[int, ...], tuple[int, ...]]:

@@ -89,8 +89,9 @@ class PhaseProblem:
         else:
             data.g_m_s2[:] = gravity_L(self.frame, data.mu_m3_s2, r)
             if self.structure.pointing:
-                sensor_pointing_axes(r, math.radians(self.config.sensor_offset_deg),
-                                     out=data.pointing_axes)
+                sensor_pointing_axes(
+                    r, math.radians(self.config.sensor_offset_deg), out=data.pointing_axes
+                )
 
     def schedule(self) -> PointingSchedule | None:
         if not self.structure.pointing:
@@ -124,8 +125,9 @@ def gravity_L(frame: SiteFrame, mu_m3_s2: float, r_L_m: Array) -> Array:
     return gravity_point_mass(mu_m3_s2, r_C) @ frame.R_LC.T
 
 
-def mbp_problem(sc: Scenario, *, dt_s: float | None = None,
-                taylor_order: int | None = None) -> PhaseProblem:
+def mbp_problem(
+    sc: Scenario, *, dt_s: float | None = None, taylor_order: int | None = None
+) -> PhaseProblem:
     """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target."""
     cfg = sc.guidance.mbp
     dt = cfg.dt_s if dt_s is None else dt_s
@@ -143,11 +145,22 @@ def mbp_problem(sc: Scenario, *, dt_s: float | None = None,
     r0, v0 = pdi_state_I(sc)
     rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=True)
     data = ProblemData(
-        st, dt_s=tf / st.n_steps, r0_m=r0, v0_m_s=v0, m0_kg=sc.vehicle.wet_mass_kg,
-        rf_m=rf, vf_m_s=vf, thrust_min_N=eng.thrust_min_N,
-        thrust_max_N=eng.guidance_thrust_max_N, isp_s=eng.isp_s, g0_m_s2=eng.g0_m_s2,
-        mu_m3_s2=sc.moon.gm_m3_s2, r_nominal_m=r0, dry_mass_kg=sc.vehicle.dry_mass_kg,
-        pointing_axes=r0 / np.linalg.norm(r0), frame="I",
+        st,
+        dt_s=tf / st.n_steps,
+        r0_m=r0,
+        v0_m_s=v0,
+        m0_kg=sc.vehicle.wet_mass_kg,
+        rf_m=rf,
+        vf_m_s=vf,
+        thrust_min_N=eng.thrust_min_N,
+        thrust_max_N=eng.guidance_thrust_max_N,
+        isp_s=eng.isp_s,
+        g0_m_s2=eng.g0_m_s2,
+        mu_m3_s2=sc.moon.gm_m3_s2,
+        r_nominal_m=r0,
+        dry_mass_kg=sc.vehicle.dry_mass_kg,
+        pointing_axes=r0 / np.linalg.norm(r0),
+        frame="I",
     )
     return PhaseProblem("mbp", st, data, cfg, site_frame(sc))
 
@@ -171,14 +184,24 @@ def ap_problem(sc: Scenario, m0_kg: float, *, dt_s: float | None = None) -> Phas
     g0 = gravity_L(frame, sc.moon.gm_m3_s2, r0[None, :])[0]
     gamma = math.radians(cfg.sensor_offset_deg)
     data = ProblemData(
-        st, dt_s=tf / st.n_steps, r0_m=r0, v0_m_s=sc.approach_gate.v_L_m_s, m0_kg=m0_kg,
-        rf_m=sc.terminal_gate.r_L_m, vf_m_s=sc.terminal_gate.v_L_m_s,
-        thrust_min_N=eng.thrust_min_N, thrust_max_N=eng.guidance_thrust_max_N,
-        isp_s=eng.isp_s, g0_m_s2=eng.g0_m_s2, g_m_s2=g0, mu_m3_s2=sc.moon.gm_m3_s2,
+        st,
+        dt_s=tf / st.n_steps,
+        r0_m=r0,
+        v0_m_s=sc.approach_gate.v_L_m_s,
+        m0_kg=m0_kg,
+        rf_m=sc.terminal_gate.r_L_m,
+        vf_m_s=sc.terminal_gate.v_L_m_s,
+        thrust_min_N=eng.thrust_min_N,
+        thrust_max_N=eng.guidance_thrust_max_N,
+        isp_s=eng.isp_s,
+        g0_m_s2=eng.g0_m_s2,
+        g_m_s2=g0,
+        mu_m3_s2=sc.moon.gm_m3_s2,
         glide_slope_rad=math.radians(cfg.glide_slope_deg or 45.0),
         pointing_axes=sensor_pointing_axes(r0[None, :], gamma)[0],
         pointing_max_rad=math.radians(cfg.pointing_max_deg or 180.0),
-        dry_mass_kg=sc.vehicle.dry_mass_kg, frame="L",
+        dry_mass_kg=sc.vehicle.dry_mass_kg,
+        frame="L",
     )
     return PhaseProblem("ap", st, data, cfg, frame)
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,7 +28,7 @@ Array = NDArray[np.float64]
 MAX_STEPS = 20000
 
 
-class GravityModel(str, Enum):
+class GravityModel(StrEnum):
     """How gravity enters the dynamics (4.1.3, 4.2.3)."""
 
     #: constant vector g (eq. 4.23), linear time-invariant
@@ -39,7 +39,7 @@ class GravityModel(str, Enum):
     LTV = "ltv"
 
 
-class SlackNode(str, Enum):
+class SlackNode(StrEnum):
     """Which node's mass the slack bounds of sigma_k use (eq. 4.16)."""
 
     #: sigma_k with z_k and z1, z2, mu1, mu2 at t_k (k = 0..N-1), the issue's default
@@ -73,7 +73,9 @@ class ProblemStructure:
         if not (isinstance(self.n_steps, int) and 1 <= self.n_steps <= MAX_STEPS):
             raise ConfigError(f"N = {self.n_steps!r}; allowed integer in [1, {MAX_STEPS}]", key="N")
         if self.taylor_order is not None and not (1 <= self.taylor_order <= 12):
-            raise ConfigError(f"{self.taylor_order!r}; allowed [1, 12] or exact", key="taylor_order")
+            raise ConfigError(
+                f"{self.taylor_order!r}; allowed [1, 12] or exact", key="taylor_order"
+            )
         object.__setattr__(self, "gravity", GravityModel(self.gravity))
         object.__setattr__(self, "slack_node", SlackNode(self.slack_node))
 

@@ -131,7 +131,9 @@ class GuidanceSolver:
         if not out.check.ok:
             name, val = out.check.worst
             out.status = SolveStatus.NUMERIC
-            out.message = f"solver reported {res.raw_status} but the check failed: {name} = {val:.3g}"
+            out.message = (
+                f"solver reported {res.raw_status} but the check failed: {name} = {val:.3g}"
+            )
         out.cost_m_s = data.dt_s * float(np.sum(self._u[:, 3]))
         out.trajectory = self._trajectory(data)
         return out

@@ -35,28 +35,38 @@ class StandaloneGuidanceConfig:
 
     tf: float = spec("s", lo=0.0, lo_open=True, hi=1.0e4, doc="time of flight t_f")
     dt: float = spec("s", lo=0.0, lo_open=True, hi=1.0e3, doc="node spacing; must divide tf")
-    g: Vec3 = spec("m/s^2", lo=-100.0, hi=100.0, doc="uniform gravity vector (eq. 4.2)")
+    g: Vec3 = spec("m/s^2", lo=-100.0, hi=100.0, doc="uniform gravity vector (eq. 4.2)")  # noqa: RUF009
     g0: float = spec("m/s^2", lo=0.0, lo_open=True, hi=100.0, doc="standard gravity (eq. 4.4)")
     isp: float = spec("s", lo=0.0, lo_open=True, hi=1.0e4, doc="specific impulse")
     m0: float = spec("kg", lo=0.0, lo_open=True, hi=1.0e7, doc="initial mass")
     thrust_min: float = spec("N", lo=0.0, lo_open=True, hi=1.0e8, doc="lower bound T_l")
     thrust_max: float = spec("N", lo=0.0, lo_open=True, hi=1.0e8, doc="upper bound T_h")
-    r0: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="initial position")
-    v0: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="initial velocity")
-    rf: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="final position (glide-slope apex)")
-    vf: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="final velocity")
+    r0: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="initial position")  # noqa: RUF009
+    v0: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="initial velocity")  # noqa: RUF009
+    rf: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="final position (glide-slope apex)")  # noqa: RUF009
+    vf: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="final velocity")  # noqa: RUF009
     glide_slope_deg: float | None = spec(
-        "deg", lo=0.0, lo_open=True, hi=90.0, hi_open=True, default=None,
+        "deg",
+        lo=0.0,
+        lo_open=True,
+        hi=90.0,
+        hi_open=True,
+        default=None,
         doc="glide slope above the horizon (eq. 4.66); none = off",
     )
     pointing_max_deg: float | None = spec(
-        "deg", lo=0.0, lo_open=True, hi=180.0, default=None,
+        "deg",
+        lo=0.0,
+        lo_open=True,
+        hi=180.0,
+        default=None,
         doc="thrust within this angle of +z (eq. 4.71); none = off",
     )
     dry_mass: float | None = spec("kg", lo=0.0, lo_open=True, default=None, doc="final-mass floor")
     mass_bounds: bool = spec(default=False, doc="add eq. 4.20 (off by default, 4.1.2)")
     slack_node: str = spec(
-        choices=("start", "end"), default="start",
+        choices=("start", "end"),
+        default="start",
         doc="sigma_k with z_k ('start') or sigma_(k-1) with z_k ('end', Table 4.4)",
     )
     taylor_order: int | None = spec(
@@ -68,7 +78,8 @@ class StandaloneGuidanceConfig:
         n = self.tf / self.dt
         if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
             raise ConfigError(
-                f"dt = {self.dt:g} s does not divide tf = {self.tf:g} s into whole steps",
+                f"dt = {self.dt:g} s does not divide tf = {self.tf:g} s into whole steps; "
+                f"allowed tf/k for an integer k in [1, {MAX_STEPS}]",
                 key=f"{key}dt",
             )
         if round(n) > MAX_STEPS:
@@ -97,7 +108,7 @@ class StandaloneGuidanceConfig:
 class StandaloneFile:
     """A standalone problem file: a single ``[guidance]`` table."""
 
-    guidance: StandaloneGuidanceConfig = spec()
+    guidance: StandaloneGuidanceConfig = spec()  # noqa: RUF009
 
 
 def is_standalone(data: dict) -> bool:
