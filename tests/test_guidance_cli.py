@@ -163,3 +163,40 @@ def test_bench_guidance_small_run(capsys):
 def test_bench_bad_dt_is_exit_2(capsys):
     assert main(["bench", "guidance", "--mbp-dt", "x"]) == 2
     assert "--mbp-dt" in capsys.readouterr().err
+
+
+def test_bench_cap_stops_a_case_and_skips_smaller_dt(capsys):
+    code = main(
+        [
+            "bench",
+            "guidance",
+            "--phase",
+            "mbp",
+            "--mbp-dt",
+            "5,1",
+            "--formulation",
+            "condensed",
+            "--solver",
+            "ecos",
+            "--max-seconds",
+            "0.05",
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "timeout" in out and "skipped" in out
+    assert "stopped after the 0.05 s cap" in out
+
+
+def test_flightsw_guidance_never_imports_cvxpy_ground_sim_or_codegen():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, flightsw.guidance.cli, flightsw.guidance.phases, flightsw.guidance.bench;"
+        "import flightsw.guidance.condensed, flightsw.guidance.sparse;"
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('cvxpy', 'ground_sim', 'codegen')];"
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr

@@ -22,7 +22,7 @@ import numpy as np
 from flightsw.guidance.discretisation import NU, NX
 from flightsw.guidance.layout import ConicLayout
 from flightsw.guidance.model import ScaledModel
-from flightsw.guidance.problem import Array, ProblemStructure
+from flightsw.guidance.problem import Array, ProblemData, ProblemStructure
 
 
 class CondensedTranscription:
@@ -146,7 +146,7 @@ class CondensedTranscription:
         S[6::NX, 3::NU] = self.Sz
         return S
 
-    def fill(self, data) -> None:
+    def fill(self, data: ProblemData) -> None:
         """Refill c, b, h and the CSC values for ``data``."""
         m = self.model
         m.fill(data)

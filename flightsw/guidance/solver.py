@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -16,13 +17,28 @@ from flightsw.errors import ConfigError
 from flightsw.guidance.backends import Backend, make_backend
 from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, check_solution
 from flightsw.guidance.discretisation import NU, NX
+from flightsw.guidance.layout import ConicLayout
+from flightsw.guidance.model import ScaledModel
 from flightsw.guidance.problem import Array, ProblemData, ProblemStructure
 from flightsw.guidance.status import SolveStatus
 
 FORMULATIONS = ("sparse", "condensed")
 
 
-def make_transcription(structure: ProblemStructure, formulation: str = "sparse"):
+class Transcription(Protocol):
+    """What a transcription offers: the scaled model, the frozen layout, fill, extract."""
+
+    name: str
+    structure: ProblemStructure
+    model: ScaledModel
+    layout: ConicLayout
+
+    def fill(self, data: ProblemData) -> None: ...
+
+    def extract(self, x: Array, xs_out: Array, us_out: Array) -> None: ...
+
+
+def make_transcription(structure: ProblemStructure, formulation: str = "sparse") -> Transcription:
     """The sparse or the condensed (Table 4.8) transcription of ``structure``."""
     if formulation == "sparse":
         from flightsw.guidance.sparse import SparseTranscription
@@ -85,7 +101,7 @@ class GuidanceSolver:
     solver: str = "ecos"
     check_tolerance: float = CHECK_TOLERANCE
     backend: Backend | None = None
-    transcription: object = field(init=False)
+    transcription: Transcription = field(init=False)
 
     def __post_init__(self) -> None:
         self.transcription = make_transcription(self.structure, self.formulation)
@@ -98,7 +114,8 @@ class GuidanceSolver:
         self._u = np.zeros((n, NU))
 
     @property
-    def model(self):
+    def model(self) -> ScaledModel:
+        """The transcription's scaled model (discretisation, units, coefficients)."""
         return self.transcription.model
 
     def solve(self, data: ProblemData) -> PassResult:
