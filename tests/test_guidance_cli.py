@@ -200,3 +200,16 @@ def test_flightsw_guidance_never_imports_cvxpy_ground_sim_or_codegen():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_bad_scenario_guidance_key_is_exit_2(tmp_path, capsys):
+    from flightsw.mission.scenario import reference_scenario_path
+
+    text = reference_scenario_path().read_text()
+    bad = text.replace("pointing_max_deg = 20.0", "pointing_max_deg = 20.0\npointing_steps = 0")
+    assert bad != text
+    p = tmp_path / "bad.toml"
+    p.write_text(bad)
+    assert main(["guidance", "solve", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert "guidance.ap.pointing_steps" in err and "[1, 20]" in err

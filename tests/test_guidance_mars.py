@@ -85,3 +85,19 @@ def test_scaled_problem_converges_accurately_at_every_n(dt, solver):
     assert res.status is SolveStatus.OK
     assert res.iterations < 30
     assert abs(res.trajectory.fuel_kg - PUBLISHED_FUEL_KG) < 0.005 * PUBLISHED_FUEL_KG
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not __import__("os").environ.get("PINPOINT_SLOW"),
+    reason="slow (condensed at N = 405, tens of seconds): set PINPOINT_SLOW=1",
+)
+def test_condensed_agrees_with_sparse_at_n_405():
+    st, data = _mars(dt=0.2)
+    sp = GuidanceSolver(st).solve(data)
+    cd = GuidanceSolver(st, formulation="condensed").solve(data)
+    assert sp.status is SolveStatus.OK
+    # condensed + ECOS ends "close to optimal" here (27 iterations, the dense S_U rows are
+    # ill-conditioned; row equilibration did not help): usable only because it is checked
+    assert cd.status.usable and cd.check.ok
+    assert cd.cost_m_s == pytest.approx(sp.cost_m_s, rel=1e-6)
