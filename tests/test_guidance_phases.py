@@ -148,7 +148,10 @@ def test_ap_time_variant_gravity_glide_slope_and_pointing(sc, mbp_solution):
     assert res.status is SolveStatus.OK and res.converged
     theta = [math.radians(sc.guidance.ap.pointing_max_deg)]
     sched = prob.schedule()
-    assert sched.theta_rad(0) == math.pi and sched.is_final(len(res.passes) - 1)
+    assert sched.theta_rad(0) == math.pi
+    assert prob.data.pointing_max_rad == theta[0]  # the last pass used the final margin
+    # the unconstrained first pass needs ~6 deg, within 20 deg: straight to the final theta
+    assert len(res.passes) == 2
     assert abs(res.costs_m_s[-1] - res.costs_m_s[-2]) < sc.guidance.ap.cost_tolerance_m_s
     tr = res.trajectory
     assert tr.frame == "L"
@@ -168,6 +171,7 @@ def test_tight_pointing_is_reached_loose_to_tight(sc, mbp_solution):
     prob = ap_problem(sc2, float(mres.trajectory.mass_kg[-1]))
     res = prob.solve()
     assert res.status is SolveStatus.OK
+    assert len(res.passes) >= 4  # pi, 90, 46.5, 3 deg: the loose-to-tight steps were used
     T = res.trajectory.thrust_N
     cosang = np.einsum("ki,ki->k", T, prob.data.pointing_axes) / np.linalg.norm(T, axis=1)
     assert np.degrees(np.arccos(cosang.min())) == pytest.approx(3.0, abs=1e-3)  # active

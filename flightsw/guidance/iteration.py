@@ -9,7 +9,9 @@ next pass solves again, until ``|cost_j - cost_j-1| < cost_tolerance_m_s`` (Tabl
 Loose-to-tight pointing (4.2.2): the first pass has no attitude constraint (theta = 180 deg:
 ``n . tau >= -sigma`` is implied by ``||tau|| <= sigma``, so the layout stays the same);
 then theta goes linearly from ``start_deg`` to its final value over ``steps`` passes, each
-with the axes of the previous trajectory. Convergence is declared only at the final theta.
+with the axes of the previous trajectory; when the previous trajectory already meets the final
+theta about its new axes, the next pass goes straight to the final theta (the loose steps only
+keep intermediate passes feasible). Convergence is declared only at the final theta.
 """
 
 from __future__ import annotations
@@ -96,14 +98,15 @@ def solve_successive(
     ``update=None`` and no pointing schedule one pass is made. ``data`` is modified.
     """
     out = IterationResult()
+    stage = 0  # position in the pointing schedule
     for j in range(max_passes):
         if pointing is not None:
-            data.pointing_max_rad = pointing.theta_rad(j)
+            data.pointing_max_rad = pointing.theta_rad(stage)
         res = solver.solve(data)
         out.passes.append(res)
         if not res.status.usable:
             return out
-        final_theta = pointing is None or pointing.is_final(j)
+        final_theta = pointing is None or pointing.is_final(stage)
         if update is None and pointing is None:
             out.converged = True
             return out
@@ -113,4 +116,21 @@ def solve_successive(
                 return out
         if update is not None:
             update(data, res.trajectory)
+        stage += 1
+        if pointing is not None and not pointing.is_final(stage):
+            # the loose steps exist to keep each pass feasible (4.2.2); when the last
+            # trajectory already meets the final margin about its own new axes, go there
+            worst = max_pointing_angle_rad(res.trajectory, data)
+            if worst <= pointing.final_rad:
+                stage = pointing.steps
     return out
+
+
+def max_pointing_angle_rad(traj: Trajectory, data: ProblemData) -> float:
+    """Largest angle between the planned thrust and the pointing axes of ``data`` [rad]."""
+    import numpy as np
+
+    t = traj.thrust_N
+    norm = np.linalg.norm(t, axis=1)
+    cos = np.einsum("ki,ki->k", t, data.pointing_axes) / np.maximum(norm, 1e-300)
+    return float(np.arccos(np.clip(cos, -1.0, 1.0)).max())
