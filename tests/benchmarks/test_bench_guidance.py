@@ -1,6 +1,6 @@
 """Guidance solve-time benchmarks (pytest-benchmark; skipped by default: --benchmark-skip).
 
-Run: ``pytest tests/benchmarks/test_bench_guidance.py --benchmark-enable -p no:randomly``.
+Run: ``pytest tests/benchmarks/test_bench_guidance.py -o addopts=""`` (clears --benchmark-skip).
 The full per-dt table beside thesis Tables 6.1/6.2, with peak memory and the condensed
 cap, is ``pinpoint bench guidance``. Nothing here asserts a time.
 """
