@@ -13,6 +13,7 @@ from importlib.resources import files
 from pathlib import Path
 
 from flightsw.errors import ConfigError
+from flightsw.mission.flightsw_config import FlightSwConfig
 from flightsw.mission.schema import from_mapping, read_toml, spec
 
 Vec3 = tuple[float, float, float]
@@ -232,6 +233,9 @@ class Scenario:
     descent: DescentConfig = spec()
     requirements: RequirementsConfig = spec()
     guidance: GuidanceConfig = spec()
+    flightsw: FlightSwConfig = spec(
+        default=FlightSwConfig(), doc="optional: flight-software rates and GNC tuning (ch. 7, 8)"
+    )
 
     def _check(self, path: str) -> None:
         _check_dt(self.guidance.mbp.dt_s, self.approach_gate.time_of_flight_s, "guidance.mbp.dt_s")

@@ -1,0 +1,33 @@
+"""Control (thesis ch. 7): quaternion feedback, LQR trajectory tracker, thrust/attitude
+command generation, and the guidance-plan buffer they consume."""
+
+from flightsw.control.attitude import QuaternionFeedback, feedback_gains
+from flightsw.control.frames import PlanFrameMap
+from flightsw.control.gnc_loop import GncLoop
+from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan, PlanFrame
+from flightsw.control.inertia import InertiaTable
+from flightsw.control.lqr import TrackerDesign, bryson_q, bryson_r, lqr_gain, tracker_system
+from flightsw.control.reference import guidance_control, reference_state
+from flightsw.control.thrust_command import ThrustCommand
+from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
+
+__all__ = [
+    "NO_STATUS",
+    "GncLoop",
+    "GuidancePlan",
+    "InertiaTable",
+    "PlanFrame",
+    "PlanFrameMap",
+    "QuaternionFeedback",
+    "ThrustCommand",
+    "TrackerDesign",
+    "TrackerPhase",
+    "TrajectoryTracker",
+    "bryson_q",
+    "bryson_r",
+    "feedback_gains",
+    "guidance_control",
+    "lqr_gain",
+    "reference_state",
+    "tracker_system",
+]

@@ -1,0 +1,227 @@
+"""The closed GNC loop without guidance: scheduler + EKF + tracker + attitude controller.
+
+:class:`GncLoop` is what ``FlightSoftware(config)`` wraps (issue 6): it owns every buffer,
+runs the rate groups of the ``[flightsw]`` table on the integer tick of each
+:class:`~flightsw.interface.SensorPacket`, and fills one preallocated
+:class:`~flightsw.interface.ActuatorCommand`. Guidance is outside: it fills :attr:`plan`
+(a :class:`~flightsw.control.GuidancePlan`) in place and the mode logic calls
+:meth:`set_phase` at the AG. Per tick, in this order:
+
+- ``ekf_propagate`` (50 Hz): EKF propagation with the packet's IMU sample (eq. 8.15);
+- ``ekf_update`` (10 Hz): position and star-tracker fixes (eqs. 8.5-8.8), gated;
+- ``tracker`` (10 Hz): low-passed deviation -> LQR ``du`` -> ``u = u0 + du`` -> thrust,
+  throttle, commanded attitude; inertia for the current mass; one telemetry row;
+- ``attitude`` (30 Hz): quaternion feedback torque (eq. 7.5) from the estimated attitude,
+  the gyro rate and the commanded attitude.
+
+The on-board mass is book-kept from the commanded thrust, ``dm = -T / (g0 Isp)`` per tick
+(eq. 4.4), with the tick period (integer clock, no accumulated time).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flightsw.control.attitude import QuaternionFeedback
+from flightsw.control.frames import PlanFrameMap
+from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan
+from flightsw.control.inertia import InertiaTable
+from flightsw.control.lqr import TrackerDesign
+from flightsw.control.thrust_command import ThrustCommand
+from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
+from flightsw.interface import ActuatorCommand, CommandFlags, SensorPacket, TelemetryRing
+from flightsw.mission.geometry import site_frame
+from flightsw.mission.scenario import Scenario
+from flightsw.navigation.ekf import Ekf, NavPhase
+from flightsw.scheduler.rate_groups import Scheduler
+from flightsw.vehicle.engine import EngineLimits
+from flightsw.vehicle.rcs import RcsLayout
+
+Array = NDArray[np.float64]
+
+
+class GncLoop:
+    """Navigation and control of one vehicle for a scenario (module docstring).
+
+    ``rotation``: whether the on-board site frame rotates with the Moon (``False`` for
+    the non-rotating studies of ch. 6). ``design`` / ``torque_capacity_Nm`` may be passed
+    to skip the (scipy) design at construction.
+    """
+
+    def __init__(
+        self,
+        sc: Scenario,
+        *,
+        rotation: bool = True,
+        design: TrackerDesign | None = None,
+        torque_capacity_Nm: Array | None = None,
+    ) -> None:
+        cfg = sc.flightsw
+        self.cfg = cfg
+        self.tick_rate_hz = cfg.tick_rate_hz
+        self.scheduler = Scheduler.from_config(cfg)
+        g = self.scheduler.groups
+        self._bit_prop, self._bit_upd, self._bit_trk, self._bit_att = (x.bit for x in g)
+        self.ekf = Ekf(
+            cfg.navigation, sc.moon.gm_m3_s2, cfg.divisor("ekf_propagate") / cfg.tick_rate_hz
+        )
+        self.frames = PlanFrameMap(site_frame(sc, rotation=rotation))
+        self.design = design if design is not None else TrackerDesign.from_scenario(sc)
+        self.tracker = TrajectoryTracker(
+            self.design,
+            self.frames,
+            dt_s=cfg.divisor("tracker") / cfg.tick_rate_hz,
+            lowpass_break_rad_s=cfg.navigation.lowpass_break_rad_s,
+            midpoint=cfg.attitude.guidance_attitude == "midpoint",
+        )
+        self.engine = EngineLimits.from_config(sc.vehicle.engine)
+        self.thrust = ThrustCommand(self.engine)
+        if torque_capacity_Nm is None:
+            torque_capacity_Nm = RcsLayout.from_vehicle(sc.vehicle).torque_capacity_Nm()
+        self.attitude = QuaternionFeedback(cfg.attitude, torque_capacity_Nm)
+        self.inertia = InertiaTable(sc.vehicle)
+        self.dry_mass_kg = sc.vehicle.dry_mass_kg
+        self.plan = GuidancePlan(cfg.guidance_plan_capacity, cfg.tick_rate_hz)
+        self.command = ActuatorCommand()
+        self.telemetry = TelemetryRing(cfg.telemetry_capacity)
+        self._dm_per_newton_tick = self.engine.alpha_s_m / cfg.tick_rate_hz
+        self.mass_kg = sc.vehicle.wet_mass_kg
+        self.guidance_status = NO_STATUS
+        self.mode = 0
+        self._roll_ref = np.zeros(3)
+        self._torque_on = False
+
+    # -- set-up --------------------------------------------------------------------------
+    def reset(
+        self,
+        r_I_m: Array,
+        v_I_m_s: Array,
+        q_BI: Array,
+        mass_kg: float,
+        *,
+        tick: int = 0,
+        roll_ref_I: Array | None = None,
+    ) -> None:
+        """Initial estimate (EKF P0 of eq. 8.27), mass [kg] and first tick; MBP gains.
+        The roll reference defaults to the descent-plane normal ``unit(r0 x v0)``."""
+        self.scheduler.reset(tick)
+        self.ekf.reset(r_I_m, v_I_m_s, q_BI)
+        self.tracker.reset()
+        if roll_ref_I is None:
+            np.copyto(self._roll_ref, np.cross(r_I_m, v_I_m_s))
+        else:
+            self._roll_ref[:] = roll_ref_I
+        self.thrust.reset(self._roll_ref, q_BI)
+        self.thrust.thrust_N = 0.0
+        self.thrust.throttle = 0.0
+        self.attitude.torque_B_Nm[:] = 0.0
+        self.mass_kg = float(mass_kg)
+        self.set_phase(NavPhase.MBP)
+        self.command.tick = tick
+        self.command.flags = 0
+        self.command.thrust_N = 0.0
+        self.command.throttle = 0.0
+        self.command.q_BI_cmd[:] = q_BI
+        self.command.torque_B_Nm[:] = 0.0
+        self.command.accel_cmd_I_m_s2[:] = 0.0
+        self.telemetry.count = 0
+
+    def set_phase(self, phase: NavPhase) -> None:
+        """MBP -> AP at the approach gate: EKF Q/R (eqs. 8.30/8.31) and tracker margins
+        (8.4 -> eq. 7.31)."""
+        self.ekf.set_phase(phase)
+        self.tracker.set_phase(TrackerPhase(int(phase)))
+
+    # -- one tick ------------------------------------------------------------------------
+    def step(self, pkt: SensorPacket) -> ActuatorCommand:
+        """Run the groups due on ``pkt.tick``; returns the (preallocated) command."""
+        tick = pkt.tick
+        sched = self.scheduler
+        mask = sched.begin(tick)
+        ekf = self.ekf
+        ekf.clear_flags()
+        if mask & self._bit_prop:
+            sched.group_begin(0)
+            ekf.propagate_packet(pkt)
+            sched.group_end(0)
+        if mask & self._bit_upd:
+            sched.group_begin(1)
+            ekf.update_packet(pkt)
+            sched.group_end(1)
+        cmd = self.command
+        if mask & self._bit_trk:
+            sched.group_begin(2)
+            if self.plan.valid:
+                self.frames.set_time(tick / self.tick_rate_hz)
+                u_I = self.tracker.step(tick, self.plan, ekf.r_I_m, ekf.v_I_m_s)
+                self.thrust.step(u_I, self.mass_kg)
+                cmd.accel_cmd_I_m_s2[:] = u_I
+            else:
+                self.thrust.thrust_N = 0.0
+                self.thrust.throttle = 0.0
+            self.attitude.set_inertia(self.inertia.lookup(self.mass_kg))
+            sched.group_end(2)
+        if mask & self._bit_att:
+            sched.group_begin(3)
+            self.attitude.step(ekf.q_BI, ekf.omega_B_rad_s, self.thrust.q_BI_cmd)
+            self._torque_on = True
+            sched.group_end(3)
+        # command record (what is in force this tick)
+        flags = CommandFlags.ATTITUDE_VALID
+        T = self.thrust.thrust_N
+        if T > 0.0:
+            flags |= CommandFlags.ENGINE_ON
+            if self.thrust.saturated:
+                flags |= CommandFlags.THRUST_SATURATED
+        if self._torque_on:
+            flags |= CommandFlags.RCS_ON
+            if self.attitude.saturated:
+                flags |= CommandFlags.TORQUE_SATURATED
+        cmd.tick = tick
+        cmd.mode = self.mode
+        cmd.flags = int(flags)
+        cmd.thrust_N = T
+        cmd.throttle = self.thrust.throttle
+        cmd.q_BI_cmd[:] = self.thrust.q_BI_cmd
+        cmd.torque_B_Nm[:] = self.attitude.torque_B_Nm
+        # mass book-keeping: the commanded thrust acts for one tick (eq. 4.4)
+        m = self.mass_kg - T * self._dm_per_newton_tick
+        self.mass_kg = m if m > self.dry_mass_kg else self.dry_mass_kg
+        sched.end()
+        if mask & self._bit_trk:
+            self._telemetry_row(tick)
+        return cmd
+
+    def _telemetry_row(self, tick: int) -> None:
+        row = self.telemetry.latest
+        ekf = self.ekf
+        row["tick"] = tick
+        row["mode"] = self.mode
+        row["nav_flags"] = int(ekf.flags)
+        row["guidance_status"] = self.plan.status if self.plan.valid else NO_STATUS
+        row["r_I_m"] = ekf.r_I_m
+        row["v_I_m_s"] = ekf.v_I_m_s
+        row["q_BI"] = ekf.q_BI
+        row["p_diag"] = ekf.p_diag
+        row["thrust_N"] = self.thrust.thrust_N
+        row["q_BI_cmd"] = self.thrust.q_BI_cmd
+        row["torque_B_Nm"] = self.attitude.torque_B_Nm
+        row["cycle_slips"] = self.scheduler.cycle_slips
+        row["worst_step_time_s"] = self.scheduler.worst_step_time_s
+        self.telemetry.commit()
+
+    @property
+    def time_s(self) -> float:
+        """Seconds of the current tick (derived from the integer tick)."""
+        return self.scheduler.tick / self.tick_rate_hz
+
+    @property
+    def altitude_estimate_m(self) -> float:
+        """|r_hat| minus the site radius [m] (touchdown detection input)."""
+        r = self.ekf.r_I_m
+        return math.sqrt(float(r[0]) ** 2 + float(r[1]) ** 2 + float(r[2]) ** 2) - float(
+            np.sqrt(np.dot(self.frames.r_site_C, self.frames.r_site_C))
+        )
