@@ -95,7 +95,7 @@ class NavigationConfig:
         "",
         lo=0.0,
         lo_open=True,
-        default=25.0,
+        default=50.0,
         doc="reject a position fix whose normalised innovation squared exceeds this (3 dof)",
     )
     gate_chi2_attitude: float = spec(

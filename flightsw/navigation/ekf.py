@@ -383,25 +383,28 @@ class Ekf:
         """Propagate with the IMU sample of a :class:`~flightsw.interface.SensorPacket`;
         a missing, stale (not newer than the last one, or older than
         ``max_measurement_age_ticks``) or non-finite sample is held (``IMU_HELD``)."""
-        ok = _fresh(pkt, "imu", 1, self.last_imu_tick, self.cfg.max_measurement_age_ticks)
+        t = pkt.imu_tick  # type: ignore[attr-defined]
+        age = self.cfg.max_measurement_age_ticks
+        ok = _fresh(pkt.valid, 1, t, pkt.tick, self.last_imu_tick, age)  # type: ignore[attr-defined]
         if ok:
-            self.last_imu_tick = pkt.imu_tick  # type: ignore[attr-defined]
+            self.last_imu_tick = t
         self.propagate(pkt.imu_f_B_m_s2, pkt.imu_omega_B_rad_s, sample_ok=ok)  # type: ignore[attr-defined]
 
     def update_packet(self, pkt: object) -> None:
         """Apply the position and star-tracker fixes of a packet (each checked on its own)."""
         age = self.cfg.max_measurement_age_ticks
         valid = pkt.valid  # type: ignore[attr-defined]
+        now = pkt.tick  # type: ignore[attr-defined]
         if not valid & 4:
             self._flag(NavFlags.POS_MISSING)
-        elif not _fresh(pkt, "vnav", 4, self.last_pos_tick, age):
+        elif not _fresh(valid, 4, pkt.vnav_tick, now, self.last_pos_tick, age):  # type: ignore[attr-defined]
             self._flag(NavFlags.POS_STALE)
         else:
             self.last_pos_tick = pkt.vnav_tick  # type: ignore[attr-defined]
             self.update_position(pkt.vnav_r_I_m)  # type: ignore[attr-defined]
         if not valid & 2:
             self._flag(NavFlags.ATT_MISSING)
-        elif not _fresh(pkt, "star", 2, self.last_att_tick, age):
+        elif not _fresh(valid, 2, pkt.star_tick, now, self.last_att_tick, age):  # type: ignore[attr-defined]
             self._flag(NavFlags.ATT_STALE)
         else:
             self.last_att_tick = pkt.star_tick  # type: ignore[attr-defined]
@@ -432,11 +435,11 @@ def _finite3(a: Array) -> bool:
     return math.isfinite(float(a[0])) and math.isfinite(float(a[1])) and math.isfinite(float(a[2]))
 
 
-def _fresh(pkt: object, name: str, bit: int, last_tick: int, max_age: int) -> bool:
-    if not pkt.valid & bit:  # type: ignore[attr-defined]
+def _fresh(valid: int, bit: int, t: int, now: int, last_tick: int, max_age: int) -> bool:
+    """Sample at tick ``t`` usable at ``now``: flagged valid, newer than the last one used,
+    not from the future and at most ``max_age`` ticks old."""
+    if not valid & bit:
         return False
-    t = getattr(pkt, f"{name}_tick")
-    now = pkt.tick  # type: ignore[attr-defined]
     return last_tick < t <= now and now - t <= max_age
 
 
