@@ -7,15 +7,18 @@ from flightsw.control.gnc_loop import GncLoop
 from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan, PlanFrame
 from flightsw.control.inertia import InertiaTable
 from flightsw.control.lqr import TrackerDesign, bryson_q, bryson_r, lqr_gain, tracker_system
+from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
 from flightsw.control.reference import guidance_control, reference_state
 from flightsw.control.thrust_command import ThrustCommand
 from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
 
 __all__ = [
     "NO_STATUS",
+    "FlightMode",
     "GncLoop",
     "GuidancePlan",
     "InertiaTable",
+    "ModeFlags",
     "PlanFrame",
     "PlanFrameMap",
     "QuaternionFeedback",
@@ -26,6 +29,7 @@ __all__ = [
     "bryson_q",
     "bryson_r",
     "feedback_gains",
+    "fill_descent_plan",
     "guidance_control",
     "lqr_gain",
     "reference_state",

@@ -1,11 +1,14 @@
-"""The closed GNC loop without guidance: scheduler + EKF + tracker + attitude controller.
+"""The closed GNC loop without guidance: scheduler + EKF + tracker + attitude controller
++ mode logic.
 
 :class:`GncLoop` is what ``FlightSoftware(config)`` wraps (issue 6): it owns every buffer,
 runs the rate groups of the ``[flightsw]`` table on the integer tick of each
 :class:`~flightsw.interface.SensorPacket`, and fills one preallocated
-:class:`~flightsw.interface.ActuatorCommand`. Guidance is outside: it fills :attr:`plan`
-(a :class:`~flightsw.control.GuidancePlan`) in place and the mode logic calls
-:meth:`set_phase` at the AG. Per tick, in this order:
+:class:`~flightsw.interface.ActuatorCommand`. Guidance is outside: before the flight the
+caller fills :attr:`plan` with the MBP plan (and may pre-load :attr:`plan_ap`); at the AG
+the optional ``replanner(loop, tick) -> status`` hook refills :attr:`plan_ap` from the
+current estimate (:mod:`flightsw.control.modes` has the mode sequence). Per tick, in
+this order:
 
 - ``ekf_propagate`` (50 Hz): EKF propagation with the packet's IMU sample (eq. 8.15);
 - ``ekf_update`` (10 Hz): position and star-tracker fixes (eqs. 8.5-8.8), gated;
@@ -14,6 +17,8 @@ runs the rate groups of the ``[flightsw]`` table on the integer tick of each
 - ``attitude`` (30 Hz): quaternion feedback torque (eq. 7.5) from the estimated attitude,
   the gyro rate and the commanded attitude.
 
+The mode transitions are checked on tracker ticks, before the tracker runs.
+
 The on-board mass is book-kept from the commanded thrust, ``dm = -T / (g0 Isp)`` per tick
 (eq. 4.4), with the tick period (integer clock, no accumulated time).
 """
@@ -21,15 +26,17 @@ The on-board mass is book-kept from the commanded thrust, ``dm = -T / (g0 Isp)``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from flightsw.control.attitude import QuaternionFeedback
 from flightsw.control.frames import PlanFrameMap
-from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan
+from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan, PlanFrame
 from flightsw.control.inertia import InertiaTable
 from flightsw.control.lqr import TrackerDesign
+from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
 from flightsw.control.thrust_command import ThrustCommand
 from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
 from flightsw.interface import ActuatorCommand, CommandFlags, SensorPacket, TelemetryRing
@@ -85,12 +92,25 @@ class GncLoop:
         self.inertia = InertiaTable(sc.vehicle)
         self.dry_mass_kg = sc.vehicle.dry_mass_kg
         self.plan = GuidancePlan(cfg.guidance_plan_capacity, cfg.tick_rate_hz)
+        self.plan_ap = GuidancePlan(cfg.guidance_plan_capacity, cfg.tick_rate_hz)
+        self.replanner: Callable[[GncLoop, int], int] | None = None
+        self.mode = FlightMode.IDLE
+        self.mode_flags = ModeFlags.NONE
+        self.mode_tick = np.full(len(FlightMode), -1, dtype=np.int64)  # entry tick per mode
+        self.last_replan_status = NO_STATUS
+        self._descent_speed = sc.descent.speed_m_s
+        self._descent_node_ticks = round(cfg.modes.descent_node_s * cfg.tick_rate_hz)
+        self._descent_margin_s = cfg.modes.descent_margin_s
+        self._touchdown_alt = cfg.modes.touchdown_altitude_m
+        r_site = sc.moon.surface_radius_m + sc.landing_site.altitude_m
+        self._hover_accel = sc.moon.gm_m3_s2 / r_site**2
+        self._r_L = np.zeros(3)
+        self._v_L = np.zeros(3)
+        self.altitude_m = math.nan
         self.command = ActuatorCommand()
         self.telemetry = TelemetryRing(cfg.telemetry_capacity)
         self._dm_per_newton_tick = self.engine.alpha_s_m / cfg.tick_rate_hz
         self.mass_kg = sc.vehicle.wet_mass_kg
-        self.guidance_status = NO_STATUS
-        self.mode = 0
         self._roll_ref = np.zeros(3)
         self._torque_on = False
 
@@ -120,6 +140,9 @@ class GncLoop:
         self.attitude.torque_B_Nm[:] = 0.0
         self.mass_kg = float(mass_kg)
         self.set_phase(NavPhase.MBP)
+        self.mode_flags = ModeFlags.NONE
+        self.mode_tick[:] = -1
+        self._enter(FlightMode.MBP if self.plan.valid else FlightMode.IDLE, tick)
         self.command.tick = tick
         self.command.flags = 0
         self.command.thrust_N = 0.0
@@ -154,7 +177,11 @@ class GncLoop:
         cmd = self.command
         if mask & self._bit_trk:
             sched.group_begin(2)
-            if self.plan.valid:
+            self._modes(tick)
+            if self.mode >= FlightMode.TOUCHDOWN:
+                self.thrust.thrust_N = 0.0
+                self.thrust.throttle = 0.0
+            elif self.plan.valid:
                 self.frames.set_time(tick / self.tick_rate_hz)
                 u_I = self.tracker.step(tick, self.plan, ekf.r_I_m, ekf.v_I_m_s)
                 self.thrust.step(u_I, self.mass_kg)
@@ -166,22 +193,26 @@ class GncLoop:
             sched.group_end(2)
         if mask & self._bit_att:
             sched.group_begin(3)
-            self.attitude.step(ekf.q_BI, ekf.omega_B_rad_s, self.thrust.q_BI_cmd)
-            self._torque_on = True
+            if self.mode >= FlightMode.TOUCHDOWN:
+                self.attitude.torque_B_Nm[:] = 0.0
+                self._torque_on = False
+            else:
+                self.attitude.step(ekf.q_BI, ekf.omega_B_rad_s, self.thrust.q_BI_cmd)
+                self._torque_on = True
             sched.group_end(3)
         # command record (what is in force this tick)
         flags = CommandFlags.ATTITUDE_VALID
         T = self.thrust.thrust_N
-        if T > 0.0:
+        if T > 0.0 and self.mode < FlightMode.TOUCHDOWN:
             flags |= CommandFlags.ENGINE_ON
             if self.thrust.saturated:
                 flags |= CommandFlags.THRUST_SATURATED
-        if self._torque_on:
+        if self._torque_on and self.mode < FlightMode.TOUCHDOWN:
             flags |= CommandFlags.RCS_ON
             if self.attitude.saturated:
                 flags |= CommandFlags.TORQUE_SATURATED
         cmd.tick = tick
-        cmd.mode = self.mode
+        cmd.mode = int(self.mode)
         cmd.flags = int(flags)
         cmd.thrust_N = T
         cmd.throttle = self.thrust.throttle
@@ -195,11 +226,90 @@ class GncLoop:
             self._telemetry_row(tick)
         return cmd
 
+    # -- mode logic ----------------------------------------------------------------------
+    def _enter(self, mode: FlightMode, tick: int) -> None:
+        self.mode = mode
+        self.mode_tick[int(mode)] = tick
+
+    def _modes(self, tick: int) -> None:
+        """Mode transitions (:mod:`flightsw.control.modes`), on tracker ticks."""
+        mode = self.mode
+        if mode == FlightMode.SAFE or mode == FlightMode.IDLE:
+            return
+        if mode == FlightMode.TOUCHDOWN:
+            self._enter(FlightMode.SAFE, tick)
+            return
+        if mode == FlightMode.MBP and tick >= self.plan.end_tick:
+            self._approach_gate(tick)
+        elif mode == FlightMode.AP and tick >= self.plan.end_tick:
+            self._terminal_gate(tick)
+        elif mode == FlightMode.DESCENT:
+            self.frames.set_time(tick / self.tick_rate_hz)
+            self.frames.state_to_plan(
+                PlanFrame.L, self.ekf.r_I_m, self.ekf.v_I_m_s, self._r_L, self._v_L
+            )
+            self.altitude_m = float(self._r_L[2])
+            if self.altitude_m <= self._touchdown_alt:
+                self.mode_flags |= ModeFlags.TOUCHDOWN_DETECTED
+                self._enter(FlightMode.TOUCHDOWN, tick)
+
+    def _approach_gate(self, tick: int) -> None:
+        """AG: re-plan the AP from the current estimate, switch Q/R and margins (8.4)."""
+        if self.replanner is not None:
+            status = int(self.replanner(self, tick))
+            self.last_replan_status = status
+            usable = status in (0, 1) and self.plan_ap.valid and self.plan_ap.t0_tick <= tick
+            self.mode_flags |= ModeFlags.REPLAN_OK if usable else ModeFlags.REPLAN_FAILED
+        self.set_phase(NavPhase.AP)
+        if self.plan_ap.valid:
+            self.plan.copy_from(self.plan_ap)
+            self._enter(FlightMode.AP, tick)
+        else:
+            self.mode_flags |= ModeFlags.NO_AP_PLAN
+            self.frames.set_time(tick / self.tick_rate_hz)
+            self.frames.state_to_plan(
+                PlanFrame.L,
+                self.ekf.r_I_m,
+                self.ekf.v_I_m_s,
+                self._r_L,
+                self._v_L,
+            )
+            self._start_descent(tick, float(self._r_L[0]), float(self._r_L[1]), float(self._r_L[2]))
+
+    def _terminal_gate(self, tick: int) -> None:
+        """TG: vertical descent from the AP plan's final node (continuous reference)."""
+        n = self.plan.n_intervals
+        if self.plan.frame == PlanFrame.L:
+            x, y, z = (float(self.plan.r_m[n, i]) for i in range(3))
+        else:
+            self.frames.set_time(tick / self.tick_rate_hz)
+            self.frames.state_to_plan(
+                PlanFrame.L,
+                self.plan.r_m[n],
+                self.plan.v_m_s[n],
+                self._r_L,
+                self._v_L,
+            )
+            x, y, z = float(self._r_L[0]), float(self._r_L[1]), float(self._r_L[2])
+        self._start_descent(tick, x, y, z)
+
+    def _start_descent(self, tick: int, x: float, y: float, z: float) -> None:
+        fill_descent_plan(
+            self.plan,
+            t0_tick=tick,
+            node_ticks=self._descent_node_ticks,
+            r0_L_m=(x, y, z),
+            speed_m_s=self._descent_speed,
+            hover_accel_m_s2=self._hover_accel,
+            margin_s=self._descent_margin_s,
+        )
+        self._enter(FlightMode.DESCENT, tick)
+
     def _telemetry_row(self, tick: int) -> None:
         row = self.telemetry.latest
         ekf = self.ekf
         row["tick"] = tick
-        row["mode"] = self.mode
+        row["mode"] = int(self.mode)
         row["nav_flags"] = int(ekf.flags)
         row["guidance_status"] = self.plan.status if self.plan.valid else NO_STATUS
         row["r_I_m"] = ekf.r_I_m

@@ -13,6 +13,7 @@ Every value has the thesis default (chapters 7, 8 and Appendix A), so a scenario
 - ``[flightsw.attitude]``: settling times and switch angle of 7.1.2.
 - ``[flightsw.tracker]``: Bryson margins of eqs. 7.22-7.25 (AP) and the relaxed MBP
   margins of 8.4, and the thesis's design mass / radius assumptions for eq. 7.31.
+- ``[flightsw.modes]``: the vertical descent after the TG and touchdown detection.
 
 Cross-field rules (a rate must divide the tick rate, an offset must be below its divisor)
 raise :class:`~flightsw.errors.ConfigError` naming the key and the allowed range.
@@ -195,6 +196,35 @@ class TrackerConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class ModesConfig:
+    """Mode logic after the terminal gate (thesis 2.4): vertical descent at the scenario's
+    ``descent.speed_m_s`` to touchdown, detected from the estimated altitude."""
+
+    descent_node_s: float = spec(
+        "s",
+        lo=0.0,
+        lo_open=True,
+        hi=100.0,
+        default=1.0,
+        doc="node spacing of the vertical-descent plan; a whole number of ticks",
+    )
+    descent_margin_s: float = spec(
+        "s",
+        lo=0.0,
+        hi=1000.0,
+        default=5.0,
+        doc="the descent plan runs this long past the nominal touchdown",
+    )
+    touchdown_altitude_m: float = spec(
+        "m",
+        lo=-100.0,
+        hi=100.0,
+        default=0.0,
+        doc="touchdown when the estimated height above the site (z_L) is at or below this",
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
 class FlightSwConfig:
     """The ``[flightsw]`` table: the tick clock, rate groups and GNC tuning."""
 
@@ -209,6 +239,7 @@ class FlightSwConfig:
     navigation: NavigationConfig = spec(default=NavigationConfig())
     attitude: AttitudeControlConfig = spec(default=AttitudeControlConfig())
     tracker: TrackerConfig = spec(default=TrackerConfig())
+    modes: ModesConfig = spec(default=ModesConfig())
 
     def _check(self, path: str) -> None:
         base = f"{path}.rate_groups" if path else "rate_groups"
@@ -228,6 +259,13 @@ class FlightSwConfig:
                     f"(divisor {divisor})",
                     key=f"{base}.{name}.offset_ticks",
                 )
+        n = self.modes.descent_node_s * self.tick_rate_hz
+        if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+            raise ConfigError(
+                f"{self.modes.descent_node_s:g} s is not a whole number of "
+                f"{self.tick_rate_hz} Hz ticks; allowed multiples of {1 / self.tick_rate_hz:.6g} s",
+                key=f"{path}.modes.descent_node_s" if path else "modes.descent_node_s",
+            )
 
     def divisor(self, group: str) -> int:
         """Ticks between two runs of rate group ``group``."""

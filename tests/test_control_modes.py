@@ -1,0 +1,125 @@
+"""Mode logic: MBP -> (re-plan at AG) AP -> vertical descent -> touchdown -> safe."""
+
+from __future__ import annotations
+
+import numpy as np
+from _gnc_sim import RigidBodyTruth, Sensors
+
+from flightsw.control import (
+    FlightMode,
+    GncLoop,
+    ModeFlags,
+    TrackerDesign,
+    fill_descent_plan,
+)
+from flightsw.interface import CommandFlags
+from flightsw.mission import load_scenario
+from flightsw.mission.geometry import site_frame
+
+SC = load_scenario()
+DESIGN = TrackerDesign.from_scenario(SC)
+G_SITE = SC.moon.gm_m3_s2 / SC.moon.surface_radius_m**2
+
+
+def _loop_near_the_site(preload_ap: bool = True):
+    """A short 'MBP' (L-frame descent from 40 m at 2 m/s, 3 s) and an 'AP' (from 34 m,
+    1.5 m/s, 5 s), so the whole mode sequence runs in ~30 s of flight."""
+    loop = GncLoop(SC, design=DESIGN)
+    fill_descent_plan(
+        loop.plan,
+        t0_tick=0,
+        node_ticks=150,
+        r0_L_m=(0.0, 0.0, 40.0),
+        speed_m_s=2.0,
+        hover_accel_m_s2=G_SITE,
+        margin_s=0.0,
+    )
+    loop.plan.begin(3, 0, 150, loop.plan.frame)  # keep the rows, shorten to 3 s
+    loop.plan.commit(0)
+    if preload_ap:
+        fill_descent_plan(
+            loop.plan_ap,
+            t0_tick=450,
+            node_ticks=150,
+            r0_L_m=(0.0, 0.0, 34.0),
+            speed_m_s=1.5,
+            hover_accel_m_s2=G_SITE,
+            margin_s=0.0,
+        )
+        loop.plan_ap.begin(5, 450, 150, loop.plan_ap.frame)
+        loop.plan_ap.commit(0)
+    frame = site_frame(SC)
+    r_I, v_I = frame.state_I_from_L(np.array([0.0, 0.0, 40.0]), np.array([0.0, 0.0, -2.0]), 0.0)
+    q0 = _upright_q(frame)
+    loop.reset(r_I, v_I, q0, 1000.0, roll_ref_I=frame.R_LC.T @ np.array([0.0, 1.0, 0.0]))
+    J = loop.inertia.lookup(1000.0).copy()
+    truth = RigidBodyTruth(r_I, v_I, q0, 1000.0, J)
+    return loop, truth
+
+
+def _upright_q(frame):
+    from flightsw.attitude.quaternion import quat_from_dcm
+
+    z = frame.R_LC.T @ np.array([0.0, 0.0, 1.0])  # up at the site, in I (= C at t = 0)
+    y = frame.R_LC.T @ np.array([0.0, 1.0, 0.0])
+    return quat_from_dcm(np.array([np.cross(y, z), y, z]))
+
+
+def _fly(loop, truth, seconds, seed=2):
+    sens = Sensors(seed=seed, sigma_pos=0.4)
+    modes = []
+    for tick in range(int(seconds * 150)):
+        cmd = loop.step(sens.fill(tick, truth))
+        modes.append(cmd.mode)
+        if cmd.mode < FlightMode.TOUCHDOWN:
+            truth.step(cmd.thrust_N, cmd.torque_B_Nm)
+    return np.array(modes)
+
+
+def test_mode_sequence_with_replan_and_touchdown() -> None:
+    loop, truth = _loop_near_the_site()
+    calls = []
+
+    def replanner(lp, tick):
+        calls.append((tick, lp.mode))
+        return 0  # 'OK': keep the pre-loaded plan_ap (filled as if by guidance)
+
+    loop.replanner = replanner
+    modes = _fly(loop, truth, 40.0)
+    assert calls == [(450, FlightMode.MBP)]  # once, at the AG, from the MBP
+    t = loop.mode_tick
+    assert t[FlightMode.MBP] == 0
+    assert t[FlightMode.AP] == 450
+    assert t[FlightMode.DESCENT] == 450 + 5 * 150
+    assert t[FlightMode.TOUCHDOWN] > t[FlightMode.DESCENT]
+    assert t[FlightMode.SAFE] == t[FlightMode.TOUCHDOWN] + 15
+    assert loop.mode_flags & ModeFlags.REPLAN_OK
+    assert loop.mode_flags & ModeFlags.TOUCHDOWN_DETECTED
+    # descent from the AP's final node: 34 - 1.5 * 5 = 26.5 m, then 1.5 m/s
+    t_td = (t[FlightMode.TOUCHDOWN] - t[FlightMode.DESCENT]) / 150
+    assert abs(t_td - 26.5 / 1.5) < 1.0
+    assert np.all(np.diff(modes) >= 0)  # modes only advance
+    assert loop.ekf.phase == 1 and loop.tracker.phase == 1
+    assert not loop.command.flags & CommandFlags.ENGINE_ON
+    assert not loop.command.flags & CommandFlags.RCS_ON
+    assert loop.command.thrust_N == 0.0
+    # the vehicle really came down at the descent speed
+    _, v_L = site_frame(SC).state_L_from_I(truth.r, truth.v, t[FlightMode.TOUCHDOWN] / 150)
+    assert abs(v_L[2] + 1.5) < 0.1
+
+
+def test_failed_replan_falls_back_to_the_preloaded_ap_plan() -> None:
+    loop, truth = _loop_near_the_site()
+    loop.replanner = lambda lp, tick: 2  # INFEASIBLE
+    _fly(loop, truth, 6.0)
+    assert loop.mode_flags & ModeFlags.REPLAN_FAILED
+    assert loop.mode == FlightMode.AP
+    assert loop.last_replan_status == 2
+
+
+def test_no_ap_plan_descends_vertically_from_the_estimate() -> None:
+    loop, truth = _loop_near_the_site(preload_ap=False)
+    _fly(loop, truth, 4.0)
+    assert loop.mode_flags & ModeFlags.NO_AP_PLAN
+    assert loop.mode == FlightMode.DESCENT
+    assert abs(loop.plan.r_m[0, 2] - 34.0) < 1.0  # from where the vehicle was at the AG
