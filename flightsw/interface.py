@@ -173,7 +173,9 @@ class ActuatorCommand:
 
 #: One telemetry row: the estimate, its covariance diagonal and the loop's health.
 #: ``nav_flags``: :class:`flightsw.navigation.NavFlags` of the last update;
-#: ``guidance_status``: the guidance SolveStatus code (255 = none yet); timing in seconds.
+#: ``guidance_status``: the guidance SolveStatus code (255 = none yet); ``mode_flags``:
+#: :class:`flightsw.control.ModeFlags`; ``mass_kg``: on-board mass book-keeping; timing in
+#: seconds.
 TELEMETRY_DTYPE = np.dtype(
     [
         ("tick", "<i8"),
@@ -184,6 +186,8 @@ TELEMETRY_DTYPE = np.dtype(
         ("v_I_m_s", "<f8", (3,)),
         ("q_BI", "<f8", (4,)),
         ("p_diag", "<f8", (10,)),
+        ("mode_flags", "<u4"),
+        ("mass_kg", "<f8"),
         ("thrust_N", "<f8"),
         ("q_BI_cmd", "<f8", (4,)),
         ("torque_B_Nm", "<f8", (3,)),

@@ -197,3 +197,22 @@ def test_closed_loop_returns_to_the_plan() -> None:
     assert loop.scheduler.ticks_missed == 0
     assert loop.telemetry.count == 40 * 10
     assert (hist["thrust_N"] > 0).all()
+
+
+def test_foh_plan_interpolates_node_controls() -> None:
+    from flightsw.control import ControlHold
+
+    plan = GuidancePlan(16, 150)
+    plan.begin(3, 0, 150, PlanFrame.L, ControlHold.FOH)
+    for k in range(4):
+        plan.accel_m_s2[k] = (k, 2.0 * k, 1.0)
+    assert plan.commit(0)
+    np.testing.assert_array_equal(plan.accel_m_s2[3], (3.0, 6.0, 1.0))  # not overwritten
+    u = np.zeros(3)
+    guidance_control(plan, 75, True, u)
+    np.testing.assert_allclose(u, (0.5, 1.0, 1.0), atol=1e-15)
+    guidance_control(plan, 450, True, u)
+    np.testing.assert_allclose(u, (3.0, 6.0, 1.0), atol=1e-15)
+    copy = GuidancePlan(16, 150)
+    copy.copy_from(plan)
+    assert copy.hold == ControlHold.FOH and copy.generation == 1

@@ -323,3 +323,18 @@ def test_reset_uses_eq_8_27() -> None:
     ekf.reset(np.array([1.75e6, 0, 0]), np.zeros(3), np.array([0, 0, 0, 2.0]))
     np.testing.assert_array_equal(np.diag(ekf.P), CFG.p0_diag)
     np.testing.assert_array_equal(ekf.q_BI, [0, 0, 0, 1.0])
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 2**32 - 1))
+def test_spd_inverse_matches_numpy(m, seed) -> None:
+    from flightsw.navigation.linalg import spd_inverse
+
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(m, m))
+    S = A @ A.T + m * np.eye(m) * 10.0 ** rng.uniform(-11, 4)
+    L, out = np.zeros((m, m)), np.zeros((m, m))
+    assert spd_inverse(S, L, out)
+    np.testing.assert_allclose(out @ S, np.eye(m), atol=1e-8)
+    np.testing.assert_array_equal(out, out.T)
+    assert not spd_inverse(-S, L, out)

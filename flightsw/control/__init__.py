@@ -4,7 +4,7 @@ command generation, and the guidance-plan buffer they consume."""
 from flightsw.control.attitude import QuaternionFeedback, feedback_gains
 from flightsw.control.frames import PlanFrameMap
 from flightsw.control.gnc_loop import GncLoop
-from flightsw.control.guidance_plan import NO_STATUS, GuidancePlan, PlanFrame
+from flightsw.control.guidance_plan import NO_STATUS, ControlHold, GuidancePlan, PlanFrame
 from flightsw.control.inertia import InertiaTable
 from flightsw.control.lqr import TrackerDesign, bryson_q, bryson_r, lqr_gain, tracker_system
 from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
@@ -14,6 +14,7 @@ from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
 
 __all__ = [
     "NO_STATUS",
+    "ControlHold",
     "FlightMode",
     "GncLoop",
     "GuidancePlan",

@@ -316,6 +316,8 @@ class GncLoop:
         row["v_I_m_s"] = ekf.v_I_m_s
         row["q_BI"] = ekf.q_BI
         row["p_diag"] = ekf.p_diag
+        row["mode_flags"] = int(self.mode_flags)
+        row["mass_kg"] = self.mass_kg
         row["thrust_N"] = self.thrust.thrust_N
         row["q_BI_cmd"] = self.thrust.q_BI_cmd
         row["torque_B_Nm"] = self.attitude.torque_B_Nm

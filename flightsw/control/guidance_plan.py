@@ -7,8 +7,10 @@ a solve; the tracker and the attitude command read it. Layout, for ``N`` interva
 - ``r_m[k]``, ``v_m_s[k]``: planned position [m] and velocity [m/s] at node k, in
   :attr:`frame` (I: inertial, the MBP; L: landing site, velocity relative to the surface,
   the AP; see guidance's ``ProblemData.frame``);
-- ``accel_m_s2[k]``, ``k < N``: specific thrust ``tau_k = T/m`` [m/s^2] (the guidance
-  control, eq. 4.22), held (ZOH) on ``[t_k, t_k+1)``;
+- ``accel_m_s2[k]``: specific thrust ``tau_k = T/m`` [m/s^2] (the guidance control,
+  eq. 4.22). With :attr:`hold` ``ZOH`` (the thesis, 4.1.3) ``tau_k``, ``k < N``, is held
+  on ``[t_k, t_k+1)``; with ``FOH`` (design.md, "beyond the thesis") the ``N + 1`` node
+  values are interpolated linearly;
 - ``z_ln_kg[k]``: ``ln m`` of the planned mass (eq. 4.21);
 - ``t0_tick``, ``node_ticks``: integer time of node 0 and the node spacing in scheduler
   ticks (``dt = node_ticks / tick_rate_hz``); ``t_s[k]`` is derived from them.
@@ -39,6 +41,13 @@ class PlanFrame(enum.IntEnum):
     L = 1
 
 
+class ControlHold(enum.IntEnum):
+    """How the plan's controls are held between nodes."""
+
+    ZOH = 0
+    FOH = 1
+
+
 class GuidancePlan:
     """Fixed-capacity guidance plan (module docstring). ``tick_rate_hz`` converts ticks
     to seconds for :attr:`t_s`."""
@@ -57,6 +66,7 @@ class GuidancePlan:
         self.t0_tick = 0
         self.node_ticks = 1
         self.frame = PlanFrame.I
+        self.hold = ControlHold.ZOH
         self.status = NO_STATUS
         self.generation = 0
         self.valid = False
@@ -76,7 +86,14 @@ class GuidancePlan:
         """Tick of the last node ``t_N``."""
         return self.t0_tick + self.n_intervals * self.node_ticks
 
-    def begin(self, n_intervals: int, t0_tick: int, node_ticks: int, frame: PlanFrame) -> None:
+    def begin(
+        self,
+        n_intervals: int,
+        t0_tick: int,
+        node_ticks: int,
+        frame: PlanFrame,
+        hold: ControlHold = ControlHold.ZOH,
+    ) -> None:
         """Start a fill of ``n_intervals`` intervals; the plan is invalid until
         :meth:`commit`. Raises ``ValueError`` when it does not fit the capacity."""
         if not 1 <= n_intervals <= self.capacity - 1:
@@ -88,6 +105,7 @@ class GuidancePlan:
         self.t0_tick = int(t0_tick)
         self.node_ticks = int(node_ticks)
         self.frame = PlanFrame(frame)
+        self.hold = ControlHold(hold)
 
     def commit(self, status: int = 0) -> bool:
         """Finish a fill: derive ``t_s``, check the rows are finite, record ``status`` and
@@ -95,12 +113,14 @@ class GuidancePlan:
         n = self.n_nodes
         for k in range(n):
             self.t_s[k] = (self.t0_tick + k * self.node_ticks) / self.tick_rate_hz
+        n_u = n if self.hold == ControlHold.FOH else n - 1
         finite = (
             math.isfinite(float(self.r_m[:n].sum()))
             and math.isfinite(float(self.v_m_s[:n].sum()))
-            and math.isfinite(float(self.accel_m_s2[: n - 1].sum()))
+            and math.isfinite(float(self.accel_m_s2[:n_u].sum()))
         )
-        self.accel_m_s2[n - 1] = self.accel_m_s2[n - 2]  # hold the last control past t_N
+        if self.hold == ControlHold.ZOH:
+            self.accel_m_s2[n - 1] = self.accel_m_s2[n - 2]  # hold the last control past t_N
         self.status = int(status)
         self.valid = finite
         self.generation += 1
@@ -109,7 +129,7 @@ class GuidancePlan:
     def copy_from(self, other: GuidancePlan) -> None:
         """Copy another plan's content in place (same or larger capacity)."""
         n = other.n_nodes
-        self.begin(other.n_intervals, other.t0_tick, other.node_ticks, other.frame)
+        self.begin(other.n_intervals, other.t0_tick, other.node_ticks, other.frame, other.hold)
         self.r_m[:n] = other.r_m[:n]
         self.v_m_s[:n] = other.v_m_s[:n]
         self.accel_m_s2[:n] = other.accel_m_s2[:n]

@@ -5,9 +5,11 @@ Reference state between nodes: cubic Hermite interpolation of ``(r_k, v_k)`` and
 ZOH control the acceleration inside an interval is ``tau_k + g(r)``, smooth, so the cubic
 is exact to the variation of gravity over one interval (micrometres for the MBP's 5 s).
 
-Guidance control ``u0`` (7.1.2): ``"zoh"`` uses ``tau_k`` of the interval in force (the
-raw, discontinuous attitude of Fig. 7.2); ``"midpoint"`` keeps the ZOH magnitude
-``|tau_k|`` (so the thrust profile and the propellant of the plan are unchanged) and
+Guidance control ``u0`` of a first-order-hold plan (``plan.hold == FOH``) is the linear
+interpolation of the node controls. For a ZOH plan (the thesis), 7.1.2: ``"zoh"`` uses
+``tau_k`` of the interval in force (the raw, discontinuous attitude of Fig. 7.2);
+``"midpoint"`` keeps the ZOH magnitude ``|tau_k|`` (so the thrust profile and the
+propellant of the plan are unchanged) and
 interpolates the *direction* linearly between the mid-points ``t_k + dt/2`` of
 consecutive intervals (normalised), as Fig. 7.3: the errors before and after a mid-point
 cancel to first order. Before the first and after the last mid-point the direction is
@@ -21,7 +23,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from flightsw.control.guidance_plan import GuidancePlan
+from flightsw.control.guidance_plan import ControlHold, GuidancePlan
 from flightsw.scheduler.hold import foh_index, zoh_index
 
 Array = NDArray[np.float64]
@@ -56,8 +58,14 @@ def guidance_control(plan: GuidancePlan, tick: int, midpoint: bool, out: Array) 
     docstring for ``midpoint``)."""
     n = plan.n_intervals
     nt = plan.node_ticks
-    k = zoh_index(tick, plan.t0_tick, nt, n)
     a = plan.accel_m_s2
+    if plan.hold == ControlHold.FOH:
+        k, rem = foh_index(tick, plan.t0_tick, nt, n)
+        w = rem / nt
+        for i in range(3):
+            out[i] = (1.0 - w) * float(a[k, i]) + w * float(a[k + 1, i])
+        return
+    k = zoh_index(tick, plan.t0_tick, nt, n)
     if not midpoint or n < 2:
         out[0], out[1], out[2] = a[k, 0], a[k, 1], a[k, 2]
         return
