@@ -216,3 +216,42 @@ def test_foh_plan_interpolates_node_controls() -> None:
     copy = GuidancePlan(16, 150)
     copy.copy_from(plan)
     assert copy.hold == ControlHold.FOH and copy.generation == 1
+
+
+def _effort(mode: str, seconds: float, *, tracker: bool) -> tuple[float, float]:
+    """Attitude control effort (integral of |torque|_1 dt [N m s]) flying a braking plan
+    whose pitch changes by 1.8 deg per 5 s node; noise-free sensors."""
+    import dataclasses
+
+    att = dataclasses.replace(SC.flightsw.attitude, guidance_attitude=mode)
+    sc = dataclasses.replace(SC, flightsw=dataclasses.replace(SC.flightsw, attitude=att))
+    loop = GncLoop(sc, design=DESIGN)
+    r0, v0 = pdi_state_I(sc)
+    braking_plan(loop.plan, r0, v0, n=14, node_ticks=750, pitch0=0.5, pitch1=0.1)
+    m0 = sc.vehicle.wet_mass_kg
+    loop.reset(r0, v0, np.array([0.0, 0.0, 0.0, 1.0]), m0)
+    loop.thrust.step(loop.plan.accel_m_s2[0], m0)
+    q0 = loop.thrust.q_BI_cmd.copy()
+    loop.reset(r0, v0, q0, m0)
+    loop.set_phase(NavPhase.AP)
+    if not tracker:
+        loop.tracker.K[:] = 0.0
+    truth = RigidBodyTruth(r0, v0, q0, m0, loop.inertia.lookup(m0).copy())
+    sens = Sensors(seed=1, noise=False)
+    effort = 0.0
+    for tick in range(int(seconds * 150)):
+        cmd = loop.step(sens.fill(tick, truth))
+        effort += float(np.abs(cmd.torque_B_Nm).sum()) / 150
+        truth.step(cmd.thrust_N, cmd.torque_B_Nm)
+    r, v = np.zeros(3), np.zeros(3)
+    reference_state(loop.plan, int(seconds * 150), r, v)
+    return effort, float(np.linalg.norm(truth.r - r))
+
+
+def test_midpoint_attitude_saves_control_effort() -> None:
+    """7.1.2 / Figs. 7.2-7.3: the interpolated attitude needs a fraction of the effort of
+    the raw ZOH attitude (thesis: < 2 % without the tracker, 70 % less with it)."""
+    zoh, zoh_err = _effort("zoh", 30.0, tracker=False)
+    mid, mid_err = _effort("midpoint", 30.0, tracker=False)
+    assert mid < 0.2 * zoh
+    assert mid_err < zoh_err  # and it flies closer to the plan

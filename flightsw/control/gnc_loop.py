@@ -14,8 +14,11 @@ this order:
 - ``ekf_update`` (10 Hz): position and star-tracker fixes (eqs. 8.5-8.8), gated;
 - ``tracker`` (10 Hz): low-passed deviation -> LQR ``du`` -> ``u = u0 + du`` -> thrust,
   throttle, commanded attitude; inertia for the current mass; one telemetry row;
-- ``attitude`` (30 Hz): quaternion feedback torque (eq. 7.5) from the estimated attitude,
-  the gyro rate and the commanded attitude.
+- ``attitude`` (30 Hz): with ``command_update = "attitude"`` (default) the commanded
+  specific thrust is re-evaluated as ``u0(t) + du`` (``du`` held from the last tracker
+  tick) so the commanded attitude follows the interpolated guidance direction at 30 Hz;
+  then the quaternion feedback torque (eq. 7.5) from the estimated attitude, the gyro rate
+  and the commanded attitude.
 
 The mode transitions are checked on tracker ticks, before the tracker runs.
 
@@ -84,6 +87,8 @@ class GncLoop:
             lowpass_break_rad_s=cfg.navigation.lowpass_break_rad_s,
             midpoint=cfg.attitude.guidance_attitude == "midpoint",
         )
+        self.command_at_attitude_rate = cfg.attitude.command_update == "attitude"
+        self._tracked = False  # the tracker has run on the current plan
         self.engine = EngineLimits.from_config(sc.vehicle.engine)
         self.thrust = ThrustCommand(self.engine)
         if torque_capacity_Nm is None:
@@ -151,6 +156,7 @@ class GncLoop:
         self.command.torque_B_Nm[:] = 0.0
         self.command.accel_cmd_I_m_s2[:] = 0.0
         self.telemetry.count = 0
+        self._tracked = False
 
     def set_phase(self, phase: NavPhase) -> None:
         """MBP -> AP at the approach gate: EKF Q/R (eqs. 8.30/8.31) and tracker margins
@@ -186,6 +192,7 @@ class GncLoop:
                 u_I = self.tracker.step(tick, self.plan, ekf.r_I_m, ekf.v_I_m_s)
                 self.thrust.step(u_I, self.mass_kg)
                 cmd.accel_cmd_I_m_s2[:] = u_I
+                self._tracked = True
             else:
                 self.thrust.thrust_N = 0.0
                 self.thrust.throttle = 0.0
@@ -197,6 +204,16 @@ class GncLoop:
                 self.attitude.torque_B_Nm[:] = 0.0
                 self._torque_on = False
             else:
+                if (
+                    self.command_at_attitude_rate
+                    and self._tracked
+                    and self.plan.valid
+                    and not mask & self._bit_trk
+                ):
+                    self.frames.set_time(tick / self.tick_rate_hz)
+                    u_I = self.tracker.refresh(tick, self.plan)
+                    self.thrust.step(u_I, self.mass_kg)
+                    cmd.accel_cmd_I_m_s2[:] = u_I
                 self.attitude.step(ekf.q_BI, ekf.omega_B_rad_s, self.thrust.q_BI_cmd)
                 self._torque_on = True
             sched.group_end(3)

@@ -103,7 +103,14 @@ class TrajectoryTracker:
         np.matmul(self.K, x, out=self.du_L)  # eq. 7.19: du = -K dx
         self.du_L *= -1.0
         np.matmul(R_LF.T, self.du_L, out=self.du_F)
+        return self.refresh(tick, plan)
+
+    def refresh(self, tick: int, plan: GuidancePlan) -> Array:
+        """``u = u0(tick) + du`` with the feedback ``du`` of the last :meth:`step` held:
+        lets the commanded attitude follow the (mid-point interpolated) guidance direction
+        at the attitude-controller rate between tracker ticks. Call ``frames.set_time``
+        for this tick first. Returns :attr:`u_I`."""
         guidance_control(plan, tick, self.midpoint, self.u0_F)
         np.add(self.u0_F, self.du_F, out=self.u_F)  # eq. 7.20
-        self.frames.vector_to_I(frame, self.u_F, self.u_I)
+        self.frames.vector_to_I(plan.frame, self.u_F, self.u_I)
         return self.u_I

@@ -163,6 +163,11 @@ class AttitudeControlConfig:
         default="midpoint",
         doc="ZOH guidance thrust direction interpolated through mid-points (7.1.2) or raw",
     )
+    command_update: str = spec(
+        choices=("attitude", "tracker"),
+        default="attitude",
+        doc="re-evaluate u0(t) + du (du held) at the attitude rate, or only at the tracker rate",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
