@@ -10,7 +10,6 @@ from __future__ import annotations
 import tracemalloc
 
 import numpy as np
-from _gnc_sim import RigidBodyTruth, Sensors, braking_plan
 
 from flightsw.attitude.quaternion import dcm_from_quat
 from flightsw.control import GncLoop, TrackerDesign, reference_state
@@ -19,6 +18,7 @@ from flightsw.mission import load_scenario
 from flightsw.mission.geometry import pdi_state_I
 from flightsw.navigation import NavFlags
 from flightsw.scheduler import zoh_index
+from tests._gnc_sim import RigidBodyTruth, Sensors, braking_plan
 
 SC = load_scenario()
 DESIGN = TrackerDesign.from_scenario(SC)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from _gnc_sim import RigidBodyTruth, Sensors
 
 from flightsw.control import (
     FlightMode,
@@ -15,6 +14,7 @@ from flightsw.control import (
 from flightsw.interface import CommandFlags
 from flightsw.mission import load_scenario
 from flightsw.mission.geometry import site_frame
+from tests._gnc_sim import RigidBodyTruth, Sensors
 
 SC = load_scenario()
 DESIGN = TrackerDesign.from_scenario(SC)

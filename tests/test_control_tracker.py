@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from _gnc_sim import RigidBodyTruth, Sensors, braking_plan
 
 from flightsw.attitude.quaternion import dcm_from_quat, quat_error
 from flightsw.control import (
@@ -26,6 +25,7 @@ from flightsw.mission import load_scenario
 from flightsw.mission.geometry import pdi_state_I, site_frame
 from flightsw.navigation import NavPhase
 from flightsw.vehicle import EngineLimits
+from tests._gnc_sim import RigidBodyTruth, Sensors, braking_plan
 
 SC = load_scenario()
 DESIGN = TrackerDesign.from_scenario(SC)

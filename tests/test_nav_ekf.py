@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from _gnc_sim import SIGMA_POS_AP, RigidBodyTruth, Sensors
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,6 +19,7 @@ from flightsw.attitude.quaternion import (
 from flightsw.mission import load_scenario
 from flightsw.mission.geometry import pdi_state_I
 from flightsw.navigation import Ekf, NavFlags, NavPhase
+from tests._gnc_sim import SIGMA_POS_AP, RigidBodyTruth, Sensors
 
 SC = load_scenario()
 MU = SC.moon.gm_m3_s2

@@ -1,4 +1,3 @@
-# ruff: noqa: RUF009  (spec() is the schema engine's field factory, like dataclasses.field)
 """The optional ``[flightsw]`` scenario table: rates, navigation and control tuning.
 
 Every value has the thesis default (chapters 7, 8 and Appendix A), so a scenario without a
