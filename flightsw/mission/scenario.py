@@ -219,6 +219,104 @@ class GuidanceConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TruthConfig:
+    """Truth-model environment and time keeping (ground_sim only; thesis 3.5, 6, A.3)."""
+
+    gravity_degree: int = spec(
+        "", lo=0, hi=1200, default=100,
+        doc="GRGM1200A degree and order (0 = point mass; ch. 6: 100 MBP, 140 AP)",
+    )
+    rotation: bool = spec(default=True, doc="the Moon rotates (I and C frames, 3.2/3.4)")
+    third_bodies: tuple[str, ...] = spec(
+        choices=("earth", "sun"), default=("earth", "sun"), doc="eq. 3.30 perturbers (DE421)"
+    )
+    epoch_utc: str = spec(
+        default="2000-01-01T00:00:00", doc="UTC of PDI, ISO 8601 (ch. 6 uses Jan 1, 2000-2018)"
+    )
+    tick_rate_hz: int = spec(
+        "Hz", lo=1, hi=100000, default=150, doc="tick rate every other rate divides (A.3)"
+    )
+    integrator_divisor: int = spec(
+        "", lo=1, hi=100000, default=1, doc="ticks per RK4 step; must divide every sensor period"
+    )
+
+    def _check(self, path: str) -> None:
+        import datetime as _dt
+
+        text = self.epoch_utc.strip().removesuffix("Z")
+        try:
+            _dt.datetime.fromisoformat(text)
+        except ValueError:
+            raise ConfigError(
+                f"{self.epoch_utc!r} is not an ISO 8601 UTC time like 2000-01-01T00:00:00",
+                key=f"{path}.epoch_utc",
+            ) from None
+        if len(set(self.third_bodies)) != len(self.third_bodies):
+            raise ConfigError("a body is listed twice", key=f"{path}.third_bodies")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SensorsConfig:
+    """Truth-side sensor models (thesis 8.1, eqs. 8.12/8.13, Tables 8.1-8.3).
+
+    Noise defaults are Table 8.3 (the 8.4 runs); bias, scale-factor and misalignment
+    sigmas default to 0 and Table 8.1 gives typical values (8.5 turns them on).
+    """
+
+    seed: int = spec("", lo=0, hi=2**63 - 1, default=0, doc="one seed for every sensor stream")
+    imu_rate_hz: float = spec("Hz", lo=0.0, lo_open=True, default=50.0, doc="IMU rate (8.4)")
+    accel_noise_m_s2: float = spec("m/s^2", lo=0.0, default=1e-3, doc="white noise 1-sigma")
+    accel_bias_sigma_m_s2: float = spec(
+        "m/s^2", lo=0.0, default=0.0, doc="per-flight bias 1-sigma (Table 8.1: 1e-4)"
+    )
+    accel_scale_sigma: float = spec("", lo=0.0, default=0.0, doc="s_x,y,z 1-sigma (8.1: 1e-3)")
+    accel_misalignment_sigma: float = spec(
+        "", lo=0.0, default=0.0, doc="m_xy.. 1-sigma (8.1: 1e-3)"
+    )
+    gyro_noise_rad_s: float = spec("rad/s", lo=0.0, default=2e-6, doc="white noise 1-sigma")
+    gyro_bias_sigma_rad_s: float = spec(
+        "rad/s", lo=0.0, default=0.0, doc="per-flight bias 1-sigma (Table 8.1: 5e-9)"
+    )
+    gyro_scale_sigma: float = spec("", lo=0.0, default=0.0, doc="s_p,q,r 1-sigma (8.1: 1e-4)")
+    gyro_misalignment_sigma: float = spec(
+        "", lo=0.0, default=0.0, doc="m_pq.. 1-sigma (8.1: 1e-3)"
+    )
+    star_tracker_rate_hz: float = spec("Hz", lo=0.0, lo_open=True, default=10.0, doc="rate")
+    star_tracker_noise_rad: Vec3 = spec(
+        "rad", lo=0.0, default=(1.7453292519943296e-05,) * 3,
+        doc="about x, y, z of B, 1-sigma (Table 8.3: 0.001 deg)",
+    )
+    position_rate_hz: float = spec(
+        "Hz", lo=0.0, lo_open=True, default=10.0, doc="visual navigation rate"
+    )
+    position_noise_mbp_m: float = spec("m", lo=0.0, default=100.0, doc="1-sigma per axis, MBP")
+    position_noise_ap_m: float = spec("m", lo=0.0, default=0.4, doc="1-sigma per axis, AP")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActuatorsConfig:
+    """Truth-side actuator models and errors (thesis 2.4, 7.3)."""
+
+    engine_lag_s: float = spec(
+        "s", lo=0.0, hi=10.0, default=0.0, doc="first-order thrust time constant; 0 = none"
+    )
+    rcs_torque_error: Vec3 = spec(
+        "", lo=-0.5, hi=0.5, default=(0.0, 0.0, 0.0),
+        doc="fractional torque error per axis (7.3: +-0.1)",
+    )
+    thrust_misalignment_deg: float = spec(
+        "deg", lo=0.0, hi=10.0, default=0.0, doc="tilt of the thrust from +z_B (7.3: 0.4)"
+    )
+    thrust_misalignment_azimuth_deg: float = spec(
+        "deg", lo=-360.0, hi=360.0, default=0.0, doc="direction of the tilt from +x_B"
+    )
+    mass_error_kg: float = spec(
+        "kg", lo=-500.0, hi=500.0, default=0.0,
+        doc="true dry mass minus the flight software's (7.3: +10)",
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A whole mission: Moon, vehicle, site, PDI, gates, descent, requirements, guidance."""
 
@@ -232,6 +330,9 @@ class Scenario:
     descent: DescentConfig = spec()
     requirements: RequirementsConfig = spec()
     guidance: GuidanceConfig = spec()
+    truth: TruthConfig = spec(default=TruthConfig(), doc="truth model (ground_sim)")
+    sensors: SensorsConfig = spec(default=SensorsConfig(), doc="truth sensor models")
+    actuators: ActuatorsConfig = spec(default=ActuatorsConfig(), doc="truth actuator models")
 
     def _check(self, path: str) -> None:
         _check_dt(self.guidance.mbp.dt_s, self.approach_gate.time_of_flight_s, "guidance.mbp.dt_s")

@@ -1,0 +1,36 @@
+"""RCS torques: per-axis capacity of the Fig. 2.6 layout (Table 2.2) and torque errors (7.3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flightsw.mission.scenario import ActuatorsConfig, VehicleConfig
+from flightsw.vehicle import RcsLayout
+
+Array = NDArray[np.float64]
+
+
+class RcsActuator:
+    """Clips a torque command to the capacity per axis and applies the torque error.
+
+    ``applied = clip(cmd, -cap, cap) * (1 + error)`` per axis; ``cap`` from
+    :meth:`flightsw.vehicle.RcsLayout.torque_capacity_Nm` (131.2, 131.2, 159.3 N m), the
+    error from ``actuators.rcs_torque_error`` (7.3 uses +-10 %). NaN commands give zero.
+    """
+
+    def __init__(self, vehicle: VehicleConfig, actuators: ActuatorsConfig) -> None:
+        self.capacity_Nm = RcsLayout.from_vehicle(vehicle).torque_capacity_Nm()
+        self.scale = 1.0 + np.asarray(actuators.rcs_torque_error, dtype=float)
+
+    def apply(self, torque_cmd_B_Nm: Array, out: Array) -> Array:
+        """Torque acting on the vehicle in B [N m] for the command ``torque_cmd_B_Nm``."""
+        for i in range(3):
+            c = float(torque_cmd_B_Nm[i])
+            if math.isnan(c):
+                c = 0.0
+            cap = float(self.capacity_Nm[i])
+            out[i] = min(max(c, -cap), cap) * float(self.scale[i])
+        return out

@@ -1,0 +1,232 @@
+"""Equations of motion of the truth model, compiled with numba (thesis 3.5, 3.6, 8.10).
+
+Translational, in I (eq. 3.21): ``a = f_grav + f_3rd + (T / m) R_IB d_B`` where the thrust
+``T`` acts along the unit vector ``d_B`` (+z_B when aligned; thesis eq. 3.21 writes the
+thrust with the exhaust sign, ``(F - T)/m``), gravity ``f_grav`` is the spherical-harmonic
+field evaluated in the co-rotating frame C and rotated back (eqs. 3.23-3.26, 3.11) and
+``f_3rd`` the Earth/Sun terms of eq. 3.30. Mass: ``m' = -T / (g0 Isp)`` (eqs. 3.20, 3.22).
+
+Rotational, in B (eq. 3.31): ``I w' = M - w x (I w)`` with the principal inertia of the
+current propellant load (eqs. 2.1-2.6) and ``M`` the RCS torque plus the moment of the
+thrust about the centre of mass (applied at ``r_eng_B``: the engine on the bottom plane,
+``h_cm`` below the centre of mass, so a tilted thrust makes a torque: 7.3). Kinematics:
+eq. 3.32. Engine lag (optional): ``T' = (T_cmd - T) / tau``.
+
+Inputs that are held over an integrator step (the command, and the mass properties
+evaluated at the step's mid-point mass) travel in the ``held`` array (indices ``H_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim.environment.spherical_harmonics import sh_accel_kernel
+from ground_sim.environment.third_body import hermite_position, third_body_accel
+
+Array = NDArray[np.float64]
+
+# held inputs
+H_THRUST_CMD = 0  # N, already limited to the engine range (0 = off)
+H_TORQUE = 1  # 1..3 RCS torque in B [N m], after limits and errors
+H_DIR = 4  # 4..6 thrust unit vector in B
+H_ARM = 7  # 7..9 point of application of the thrust w.r.t. the centre of mass, B [m]
+H_INERTIA = 10  # 10..12 principal inertia [kg m^2]
+H_INV_VE = 13  # 1 / (g0 Isp) [s/m]
+H_DRY_MASS = 14  # kg
+H_LAG = 15  # engine time constant [s], 0 = no lag
+H_OMEGA_MOON = 16  # rad/s, 0 = no rotation
+H_SIZE = 17
+
+
+@numba.njit(cache=True, nogil=True)
+def gravity_accel_I(
+    t: float,
+    rx: float,
+    ry: float,
+    rz: float,
+    omega_moon: float,
+    degree: int,
+    gm: float,
+    radius: float,
+    A: Array,
+    B: Array,
+    F: Array,
+    C: Array,
+    S: Array,
+    G0: Array,
+    work: Array,
+    out: Array,
+) -> None:
+    """Spherical-harmonic gravity [m/s^2] in I at inertial position ``r`` [m], time ``t`` [s].
+
+    ``r_C = R(q_CI(t)) r_I`` (rotation about z by ``omega_moon t``), field in C, back to I.
+    """
+    th = omega_moon * t
+    c = math.cos(th)
+    s = math.sin(th)
+    xc = c * rx + s * ry
+    yc = -s * rx + c * ry
+    sh_accel_kernel(xc, yc, rz, degree, gm, radius, A, B, F, C, S, G0, work, out)
+    ax = out[0]
+    ay = out[1]
+    out[0] = c * ax - s * ay
+    out[1] = s * ax + c * ay
+
+
+@numba.njit(cache=True, nogil=True)
+def derivative(
+    t: float,
+    y: Array,
+    held: Array,
+    degree: int,
+    gm: float,
+    radius: float,
+    A: Array,
+    B: Array,
+    F: Array,
+    C: Array,
+    S: Array,
+    G0: Array,
+    work: Array,
+    tb_gm: Array,
+    tb_step: float,
+    tb_pos: Array,
+    tb_vel: Array,
+    tmp: Array,
+    dy: Array,
+) -> None:
+    """``dy = f(t, y)`` for the 15-element truth state (see :mod:`ground_sim.dynamics.state`)."""
+    rx = y[0]
+    ry = y[1]
+    rz = y[2]
+    q1 = y[6]
+    q2 = y[7]
+    q3 = y[8]
+    q4 = y[9]
+    w1 = y[10]
+    w2 = y[11]
+    w3 = y[12]
+    m = y[13]
+    # thrust actually produced
+    lag = held[H_LAG]
+    if lag > 0.0:
+        thrust = y[14]
+        dy[14] = (held[H_THRUST_CMD] - thrust) / lag
+    else:
+        thrust = held[H_THRUST_CMD]
+        dy[14] = 0.0
+    if m <= held[H_DRY_MASS] or thrust < 0.0:
+        thrust = 0.0  # tank empty: the engine flames out
+    # gravity (eqs. 3.23-3.26) in I
+    g = tmp[0:3]
+    gravity_accel_I(t, rx, ry, rz, held[H_OMEGA_MOON], degree, gm, radius,
+                    A, B, F, C, S, G0, work, g)
+    # third bodies (eq. 3.30)
+    R = tmp[3:6]
+    for b in range(tb_gm.shape[0]):
+        hermite_position(t, tb_step, tb_pos[b], tb_vel[b], R)
+        third_body_accel(rx, ry, rz, R, tb_gm[b], g)
+    # thrust force in B, rotated to I with R_IB = R(q_BI)^T (eq. 3.7)
+    dx = held[H_DIR]
+    dyb = held[H_DIR + 1]
+    dz = held[H_DIR + 2]
+    fx = thrust * dx
+    fy = thrust * dyb
+    fz = thrust * dz
+    # R(q)^T v = (q4^2 - q.q) v + 2 (q.v) q + 2 q4 (q x v)
+    ss = q4 * q4 - (q1 * q1 + q2 * q2 + q3 * q3)
+    d2 = 2.0 * (q1 * fx + q2 * fy + q3 * fz)
+    cx = q2 * fz - q3 * fy
+    cy = q3 * fx - q1 * fz
+    cz = q1 * fy - q2 * fx
+    inv_m = 1.0 / m
+    dy[0] = y[3]
+    dy[1] = y[4]
+    dy[2] = y[5]
+    dy[3] = g[0] + (ss * fx + d2 * q1 + 2.0 * q4 * cx) * inv_m
+    dy[4] = g[1] + (ss * fy + d2 * q2 + 2.0 * q4 * cy) * inv_m
+    dy[5] = g[2] + (ss * fz + d2 * q3 + 2.0 * q4 * cz) * inv_m
+    # attitude kinematics (eq. 3.32)
+    dy[6] = 0.5 * (q4 * w1 + (q2 * w3 - q3 * w2))
+    dy[7] = 0.5 * (q4 * w2 + (q3 * w1 - q1 * w3))
+    dy[8] = 0.5 * (q4 * w3 + (q1 * w2 - q2 * w1))
+    dy[9] = -0.5 * (w1 * q1 + w2 * q2 + w3 * q3)
+    # rotational dynamics (eq. 3.31), principal axes
+    ax_ = held[H_ARM]
+    ay_ = held[H_ARM + 1]
+    az_ = held[H_ARM + 2]
+    Mx = held[H_TORQUE] + (ay_ * fz - az_ * fy)
+    My = held[H_TORQUE + 1] + (az_ * fx - ax_ * fz)
+    Mz = held[H_TORQUE + 2] + (ax_ * fy - ay_ * fx)
+    Ix = held[H_INERTIA]
+    Iy = held[H_INERTIA + 1]
+    Iz = held[H_INERTIA + 2]
+    dy[10] = (Mx - (w2 * Iz * w3 - w3 * Iy * w2)) / Ix
+    dy[11] = (My - (w3 * Ix * w1 - w1 * Iz * w3)) / Iy
+    dy[12] = (Mz - (w1 * Iy * w2 - w2 * Ix * w1)) / Iz
+    # mass depletion (eqs. 3.20, 3.22)
+    dy[13] = -thrust * held[H_INV_VE]
+
+
+@numba.njit(cache=True, nogil=True)
+def rk4_step(
+    t0: float,
+    h: float,
+    y: Array,
+    held: Array,
+    degree: int,
+    gm: float,
+    radius: float,
+    A: Array,
+    B: Array,
+    F: Array,
+    C: Array,
+    S: Array,
+    G0: Array,
+    work: Array,
+    tb_gm: Array,
+    tb_step: float,
+    tb_pos: Array,
+    tb_vel: Array,
+    scratch: Array,
+    normalize: bool,
+) -> None:
+    """One classical RK4 step (thesis eq. A.1) of ``h`` seconds from ``t0``, in place on ``y``.
+
+    The held inputs are the same for all four stages (the k4 stage sees the step's command
+    too). ``scratch`` has at least ``5 n + 6`` floats (n = len(y)). With ``normalize`` the
+    quaternion is renormalised after the step (eq. 3.5).
+    """
+    n = y.shape[0]
+    k1 = scratch[0:n]
+    k2 = scratch[n : 2 * n]
+    k3 = scratch[2 * n : 3 * n]
+    k4 = scratch[3 * n : 4 * n]
+    ys = scratch[4 * n : 5 * n]
+    tmp = scratch[5 * n : 5 * n + 6]
+    derivative(t0, y, held, degree, gm, radius, A, B, F, C, S, G0, work,
+               tb_gm, tb_step, tb_pos, tb_vel, tmp, k1)
+    hh = 0.5 * h
+    for i in range(n):
+        ys[i] = y[i] + hh * k1[i]
+    derivative(t0 + hh, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
+               tb_gm, tb_step, tb_pos, tb_vel, tmp, k2)
+    for i in range(n):
+        ys[i] = y[i] + hh * k2[i]
+    derivative(t0 + hh, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
+               tb_gm, tb_step, tb_pos, tb_vel, tmp, k3)
+    for i in range(n):
+        ys[i] = y[i] + h * k3[i]
+    derivative(t0 + h, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
+               tb_gm, tb_step, tb_pos, tb_vel, tmp, k4)
+    h6 = h / 6.0
+    for i in range(n):
+        y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if normalize:
+        qn = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
+        for i in range(6, 10):
+            y[i] = y[i] / qn

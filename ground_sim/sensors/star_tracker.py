@@ -1,0 +1,59 @@
+"""Star tracker: inertial attitude with small-angle noise about the B axes (8.1, Tables 8.2/8.3).
+
+``q_meas = dq(theta) (x) q_BI`` (eq. 3.10: the true attitude, then the error rotation),
+``theta_i ~ N(0, sigma_i^2)`` about x_B, y_B, z_B (Table 8.3: 0.001 deg on all axes; Table
+8.2's 4/4/34 arcsec 3-sigma is the alternative). The tracker boresight is taken along the
+body axes (no mounting rotation). The output is kept in the hemisphere ``q4 >= 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flightsw.attitude import quat_multiply
+from flightsw.mission.scenario import SensorsConfig
+from ground_sim.sensors.streams import sensor_generator
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class StarTrackerSample:
+    """Measured attitude ``q_BI`` (Shuster, scalar last) at ``tick``."""
+
+    tick: int
+    t_s: float
+    q_BI: Array
+
+
+def small_rotation_quat(theta_rad: Array) -> Array:
+    """Exact quaternion of the rotation vector ``theta`` [rad] (eq. 3.4)."""
+    ang = math.sqrt(float(theta_rad @ theta_rad))
+    q = np.empty(4)
+    if ang == 0.0:
+        q[:3] = 0.0
+        q[3] = 1.0
+        return q
+    s = math.sin(0.5 * ang) / ang
+    q[:3] = theta_rad * s
+    q[3] = math.cos(0.5 * ang)
+    return q
+
+
+class StarTracker:
+    """Attitude sensor with per-axis Gaussian noise and its own random stream."""
+
+    def __init__(self, cfg: SensorsConfig, seed: int) -> None:
+        self.sigma_rad = np.asarray(cfg.star_tracker_noise_rad, dtype=float)
+        self.rng = sensor_generator(seed, "star_tracker")
+
+    def measure(self, tick: int, t_s: float, q_BI: Array) -> StarTrackerSample:
+        theta = self.rng.standard_normal(3) * self.sigma_rad
+        q = quat_multiply(small_rotation_quat(theta), q_BI)
+        if q[3] < 0.0:
+            q = -q
+        return StarTrackerSample(tick=tick, t_s=t_s, q_BI=q)
