@@ -1,10 +1,289 @@
-"""Command-line commands owned by ``ground_sim`` (registered into ``pinpoint``)."""
+"""Command-line commands owned by ``ground_sim`` (registered into ``pinpoint``).
+
+``pinpoint gravity accel``  body-fixed GRGM1200A acceleration at a point (eqs. 3.23-3.26)
+``pinpoint gravity map``    radial gravity anomaly map (Fig. 6.6 style, Mollweide)
+``pinpoint bench truth``    truth-model speed: us per gravity evaluation vs degree and the
+                            time to propagate a flight (issue 4 benchmarks)
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import math
+import time
+
+import numpy as np
+
+from flightsw.errors import ConfigError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Register the ground_sim commands (none yet)."""
+def _finite(text: str, key: str, lo: float, hi: float, unit: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"not a number: {text!r}; allowed [{lo:g}, {hi:g}] {unit}", key=key) from None
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise ConfigError(f"{text!r} is out of range; allowed [{lo:g}, {hi:g}] {unit}", key=key)
+    return v
+
+
+def _degree(text: str, key: str = "--degree") -> int:
+    from ground_sim.environment.gravity_field import GRGM1200A_MAX_DEGREE
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise ConfigError(
+            f"not an integer: {text!r}; allowed [0, {GRGM1200A_MAX_DEGREE}]", key=key
+        ) from None
+    if not 0 <= n <= GRGM1200A_MAX_DEGREE:
+        raise ConfigError(f"{n} is out of range; allowed [0, {GRGM1200A_MAX_DEGREE}]", key=key)
+    return n
+
+
+def _subparsers_of(parser: argparse.ArgumentParser) -> argparse._SubParsersAction | None:
+    for action in parser._actions:  # argparse has no public accessor
+        if isinstance(action, argparse._SubParsersAction):
+            return action
     return None
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``gravity accel``, ``gravity map`` and ``bench truth`` to the ``pinpoint`` parser."""
+    g = sub.add_parser("gravity", help="lunar gravity model (GRAIL GRGM1200A, eqs. 3.23-3.26)")
+    gsub = g.add_subparsers(dest="gravity_command", metavar="ACTION")
+    gsub.required = True
+
+    a = gsub.add_parser("accel", help="body-fixed acceleration at latitude/longitude/altitude")
+    a.add_argument("--lat", required=True, help="latitude [deg], -90..90")
+    a.add_argument("--lon", required=True, help="longitude [deg], -360..360 (east positive)")
+    a.add_argument("--alt", required=True, help="altitude above the surface sphere [m]")
+    a.add_argument("--degree", default="100", help="degree and order, 0..1200 (default 100)")
+    a.add_argument("--scenario", default=None, help="scenario TOML for GM and radii")
+    a.add_argument("--json", action="store_true", help="print one JSON object")
+    a.set_defaults(func=cmd_gravity_accel)
+
+    m = gsub.add_parser("map", help="radial gravity anomaly map, Fig. 6.6 style (PNG)")
+    m.add_argument("--degree", default="140", help="degree and order, 0..1200 (default 140)")
+    m.add_argument("--alt", default="0", help="altitude above the surface sphere [m]")
+    m.add_argument("--out", required=True, help="output PNG file")
+    m.add_argument("--resolution", default="1.0", help="grid spacing [deg], 0.1..10 (default 1)")
+    m.add_argument("--scenario", default=None, help="scenario TOML for GM and radii")
+    m.set_defaults(func=cmd_gravity_map)
+
+    bench = sub.choices.get("bench") if hasattr(sub, "choices") else None
+    if bench is None:
+        bench = sub.add_parser("bench", help="benchmarks")
+    bsub = _subparsers_of(bench)
+    if bsub is None:
+        bsub = bench.add_subparsers(dest="bench_command", metavar="WHAT")
+        bsub.required = True
+    t = bsub.add_parser("truth", help="truth-model speed: gravity us/eval, seconds per flight")
+    t.add_argument("--scenario", default=None, help="scenario TOML (default: reference)")
+    t.add_argument("--duration", default="712", help="flight seconds to propagate (default 712)")
+    t.add_argument("--degree", default=None, help="gravity degree (default: scenario's)")
+    t.add_argument(
+        "--degrees", default="2,10,50,100,140,200,400,660",
+        help="comma-separated degrees for the us/eval table",
+    )
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=cmd_bench_truth)
+
+
+def _point(args: argparse.Namespace):  # noqa: ANN202
+    from flightsw.attitude import cartesian_from_spherical
+    from flightsw.mission.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    lat = _finite(args.lat, "--lat", -90.0, 90.0, "deg")
+    lon = _finite(args.lon, "--lon", -360.0, 360.0, "deg")
+    alt = _finite(args.alt, "--alt", -2.0e4, 1.0e8, "m")
+    radius = sc.moon.surface_radius_m + alt
+    r_C = cartesian_from_spherical(radius, math.radians(lat), math.radians(lon))
+    return sc, lat, lon, alt, radius, r_C
+
+
+def cmd_gravity_accel(args: argparse.Namespace) -> int:
+    from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
+
+    degree = _degree(args.degree)
+    sc, lat, lon, alt, radius, r_C = _point(args)
+    field = load_gravity_field(degree)
+    grav = SphericalHarmonicGravity(field, degree, gm_m3_s2=sc.moon.gm_m3_s2)
+    a = grav.accel_C(r_C)
+    V = grav.potential(r_C)
+    la, lo = math.radians(lat), math.radians(lon)
+    up = np.array([math.cos(la) * math.cos(lo), math.cos(la) * math.sin(lo), math.sin(la)])
+    east = np.array([-math.sin(lo), math.cos(lo), 0.0])
+    north = np.cross(up, east)
+    g_pm = grav.gm_m3_s2 / radius**2
+    out = {
+        "model": field.name,
+        "source": field.source,
+        "degree": degree,
+        "order": degree,
+        "gm_m3_s2": grav.gm_m3_s2,
+        "reference_radius_m": grav.radius_m,
+        "frame": "body-fixed C (GRGM1200A: DE430 principal axes), x to the prime meridian",
+        "lat_deg": lat,
+        "lon_deg": lon,
+        "alt_m": alt,
+        "radius_m": radius,
+        "r_body_m": r_C.tolist(),
+        "a_body_m_s2": a.tolist(),
+        "a_radial_m_s2": float(a @ up),
+        "a_north_m_s2": float(a @ north),
+        "a_east_m_s2": float(a @ east),
+        "a_norm_m_s2": float(np.linalg.norm(a)),
+        "point_mass_m_s2": g_pm,
+        "radial_anomaly_mgal": float((-(a @ up) - g_pm) * 1e5),
+        "potential_m2_s2": V,
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{field.name} degree/order {degree}, GM {grav.gm_m3_s2:.10e} m^3/s^2, "
+          f"R {grav.radius_m:.1f} m")
+    print(f"point: lat {lat:g} deg, lon {lon:g} deg, alt {alt:g} m (r = {radius:.3f} m)")
+    print(f"a_body = [{a[0]:+.9e}, {a[1]:+.9e}, {a[2]:+.9e}] m/s^2 (|a| = {out['a_norm_m_s2']:.9f})")
+    print(f"radial {out['a_radial_m_s2']:+.9e}  north {out['a_north_m_s2']:+.9e}  "
+          f"east {out['a_east_m_s2']:+.9e} m/s^2")
+    print(f"radial anomaly vs point mass: {out['radial_anomaly_mgal']:+.3f} mGal")
+    return 0
+
+
+def cmd_gravity_map(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flightsw.mission.scenario import load_scenario
+    from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
+
+    degree = _degree(args.degree)
+    alt = _finite(args.alt, "--alt", -2.0e4, 1.0e7, "m")
+    res = _finite(args.resolution, "--resolution", 0.1, 10.0, "deg")
+    sc = load_scenario(args.scenario)
+    field = load_gravity_field(degree)
+    grav = SphericalHarmonicGravity(field, degree, gm_m3_s2=sc.moon.gm_m3_s2)
+    radius = sc.moon.surface_radius_m + alt
+    lats = np.arange(-90.0 + 0.5 * res, 90.0, res)
+    lons = np.arange(-180.0 + 0.5 * res, 180.0, res)
+    anomaly = np.empty((lats.size, lons.size))
+    a = np.zeros(3)
+    r = np.zeros(3)
+    g_pm = grav.gm_m3_s2 / radius**2
+    t0 = time.perf_counter()
+    for i, lat in enumerate(np.radians(lats)):
+        cl, sl = math.cos(lat), math.sin(lat)
+        for j, lon in enumerate(np.radians(lons)):
+            r[0] = radius * cl * math.cos(lon)
+            r[1] = radius * cl * math.sin(lon)
+            r[2] = radius * sl
+            grav.accel_C(r, out=a)
+            anomaly[i, j] = (-(a @ r) / radius - g_pm) * 1e5  # mGal, + = extra pull
+    elapsed = time.perf_counter() - t0
+    lim = float(np.percentile(np.abs(anomaly), 99.0))
+    fig = plt.figure(figsize=(10, 5.4))
+    ax = fig.add_subplot(111, projection="mollweide")
+    lon_e = np.radians(np.append(lons - 0.5 * res, lons[-1] + 0.5 * res))
+    lat_e = np.radians(np.append(lats - 0.5 * res, lats[-1] + 0.5 * res))
+    mesh = ax.pcolormesh(lon_e, lat_e, anomaly, cmap="RdBu_r", vmin=-lim, vmax=lim,
+                         shading="flat", rasterized=True)
+    ax.grid(True, alpha=0.3)
+    ax.set_title(
+        f"{field.name} radial gravity anomaly, degree/order {degree}, altitude {alt:g} m\n"
+        "red: stronger pull than the point mass, blue: weaker (cf. thesis Fig. 6.6)",
+        fontsize=10,
+    )
+    cb = fig.colorbar(mesh, ax=ax, orientation="horizontal", fraction=0.05, pad=0.06)
+    cb.set_label("radial anomaly [mGal]")
+    fig.savefig(args.out, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    print(f"wrote {args.out}: {lats.size} x {lons.size} points in {elapsed:.2f} s, "
+          f"anomaly {anomaly.min():+.0f} .. {anomaly.max():+.0f} mGal")
+    return 0
+
+
+def gravity_us_per_eval(degrees: list[int], repeats: int = 5) -> dict[int, float]:
+    """Best-of-``repeats`` microseconds per compiled gravity evaluation at each degree."""
+    from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
+
+    field = load_gravity_field(max(degrees))
+    rng = np.random.default_rng(0)
+    pts = rng.standard_normal((64, 3))
+    pts *= (1.75e6 / np.linalg.norm(pts, axis=1))[:, None]
+    result = {}
+    a = np.zeros(3)
+    for n in degrees:
+        g = SphericalHarmonicGravity(field, n)
+        g.accel_C(pts[0], out=a)
+        calls = max(64, int(2.0e5 / (n * n + 50)))
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for i in range(calls):
+                g.accel_C(pts[i % 64], out=a)
+            best = min(best, (time.perf_counter() - t0) / calls)
+        result[n] = best * 1e6
+    return result
+
+
+def cmd_bench_truth(args: argparse.Namespace) -> int:
+    from flightsw.mission.scenario import load_scenario
+    from ground_sim.actuators import ActuatorInput
+    from ground_sim.truth_model import TruthModel
+
+    sc = load_scenario(args.scenario)
+    if args.degree is not None:
+        sc = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth,
+                                                               gravity_degree=_degree(args.degree)))
+    duration = _finite(args.duration, "--duration", 0.0, 1.0e4, "s")
+    try:
+        degrees = [_degree(d.strip(), "--degrees") for d in args.degrees.split(",") if d.strip()]
+    except ConfigError:
+        raise
+    us = gravity_us_per_eval(degrees) if degrees else {}
+    t0 = time.perf_counter()
+    truth = TruthModel(sc)
+    build_s = time.perf_counter() - t0
+    steps = int(round(duration * truth.tick_rate_hz / truth.step_ticks))
+    cmd = ActuatorInput(thrust_N=0.8 * sc.vehicle.engine.thrust_max_N,
+                        torque_B_Nm=np.array([0.5, -0.3, 0.1]))
+    truth.step(cmd)  # compile/warm up
+    truth.reset()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        truth.step(cmd)
+    run_s = time.perf_counter() - t0
+    flown = steps * truth.step_ticks / truth.tick_rate_hz
+    out = {
+        "gravity_us_per_eval": {str(k): v for k, v in us.items()},
+        "flight_s": flown,
+        "gravity_degree": sc.truth.gravity_degree,
+        "third_bodies": list(sc.truth.third_bodies),
+        "rotation": sc.truth.rotation,
+        "tick_rate_hz": truth.tick_rate_hz,
+        "rk4_step_s": truth.step_ticks / truth.tick_rate_hz,
+        "steps": steps,
+        "build_s": build_s,
+        "wall_s": run_s,
+        "us_per_step": 1e6 * run_s / max(steps, 1),
+        "real_time_factor": flown / run_s if run_s > 0 else math.inf,
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    if us:
+        print("gravity evaluation (compiled kernel, best of 5):")
+        for k, v in us.items():
+            print(f"  degree {k:>4}: {v:10.2f} us")
+    print(f"truth model: {flown:g} s of flight, degree {sc.truth.gravity_degree}, third bodies "
+          f"{','.join(sc.truth.third_bodies) or 'none'}, rotation {sc.truth.rotation}, "
+          f"RK4 step {1e3 * out['rk4_step_s']:.3f} ms ({steps} steps)")
+    print(f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
+          f"{out['real_time_factor']:.1f}x real time; build {build_s:.2f} s")
+    return 0
