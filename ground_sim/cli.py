@@ -23,7 +23,9 @@ def _finite(text: str, key: str, lo: float, hi: float, unit: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise ConfigError(f"not a number: {text!r}; allowed [{lo:g}, {hi:g}] {unit}", key=key) from None
+        raise ConfigError(
+            f"not a number: {text!r}; allowed [{lo:g}, {hi:g}] {unit}", key=key
+        ) from None
     if not (math.isfinite(v) and lo <= v <= hi):
         raise ConfigError(f"{text!r} is out of range; allowed [{lo:g}, {hi:g}] {unit}", key=key)
     return v
@@ -85,14 +87,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--duration", default="712", help="flight seconds to propagate (default 712)")
     t.add_argument("--degree", default=None, help="gravity degree (default: scenario's)")
     t.add_argument(
-        "--degrees", default="2,10,50,100,140,200,400,660",
+        "--degrees",
+        default="2,10,50,100,140,200,400,660",
         help="comma-separated degrees for the us/eval table",
     )
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=cmd_bench_truth)
 
 
-def _point(args: argparse.Namespace):  # noqa: ANN202
+def _point(args: argparse.Namespace):
     from flightsw.attitude import cartesian_from_spherical
     from flightsw.mission.scenario import load_scenario
 
@@ -144,12 +147,18 @@ def cmd_gravity_accel(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"{field.name} degree/order {degree}, GM {grav.gm_m3_s2:.10e} m^3/s^2, "
-          f"R {grav.radius_m:.1f} m")
+    print(
+        f"{field.name} degree/order {degree}, GM {grav.gm_m3_s2:.10e} m^3/s^2, "
+        f"R {grav.radius_m:.1f} m"
+    )
     print(f"point: lat {lat:g} deg, lon {lon:g} deg, alt {alt:g} m (r = {radius:.3f} m)")
-    print(f"a_body = [{a[0]:+.9e}, {a[1]:+.9e}, {a[2]:+.9e}] m/s^2 (|a| = {out['a_norm_m_s2']:.9f})")
-    print(f"radial {out['a_radial_m_s2']:+.9e}  north {out['a_north_m_s2']:+.9e}  "
-          f"east {out['a_east_m_s2']:+.9e} m/s^2")
+    print(
+        f"a_body = [{a[0]:+.9e}, {a[1]:+.9e}, {a[2]:+.9e}] m/s^2 (|a| = {out['a_norm_m_s2']:.9f})"
+    )
+    print(
+        f"radial {out['a_radial_m_s2']:+.9e}  north {out['a_north_m_s2']:+.9e}  "
+        f"east {out['a_east_m_s2']:+.9e} m/s^2"
+    )
     print(f"radial anomaly vs point mass: {out['radial_anomaly_mgal']:+.3f} mGal")
     return 0
 
@@ -191,8 +200,9 @@ def cmd_gravity_map(args: argparse.Namespace) -> int:
     ax = fig.add_subplot(111, projection="mollweide")
     lon_e = np.radians(np.append(lons - 0.5 * res, lons[-1] + 0.5 * res))
     lat_e = np.radians(np.append(lats - 0.5 * res, lats[-1] + 0.5 * res))
-    mesh = ax.pcolormesh(lon_e, lat_e, anomaly, cmap="RdBu_r", vmin=-lim, vmax=lim,
-                         shading="flat", rasterized=True)
+    mesh = ax.pcolormesh(
+        lon_e, lat_e, anomaly, cmap="RdBu_r", vmin=-lim, vmax=lim, shading="flat", rasterized=True
+    )
     ax.grid(True, alpha=0.3)
     ax.set_title(
         f"{field.name} radial gravity anomaly, degree/order {degree}, altitude {alt:g} m\n"
@@ -203,8 +213,10 @@ def cmd_gravity_map(args: argparse.Namespace) -> int:
     cb.set_label("radial anomaly [mGal]")
     fig.savefig(args.out, dpi=120, bbox_inches="tight")
     plt.close(fig)
-    print(f"wrote {args.out}: {lats.size} x {lons.size} points in {elapsed:.2f} s, "
-          f"anomaly {anomaly.min():+.0f} .. {anomaly.max():+.0f} mGal")
+    print(
+        f"wrote {args.out}: {lats.size} x {lons.size} points in {elapsed:.2f} s, "
+        f"anomaly {anomaly.min():+.0f} .. {anomaly.max():+.0f} mGal"
+    )
     return 0
 
 
@@ -239,8 +251,9 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.scenario)
     if args.degree is not None:
-        sc = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth,
-                                                               gravity_degree=_degree(args.degree)))
+        sc = dataclasses.replace(
+            sc, truth=dataclasses.replace(sc.truth, gravity_degree=_degree(args.degree))
+        )
     duration = _finite(args.duration, "--duration", 0.0, 1.0e4, "s")
     try:
         degrees = [_degree(d.strip(), "--degrees") for d in args.degrees.split(",") if d.strip()]
@@ -250,9 +263,10 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     truth = TruthModel(sc)
     build_s = time.perf_counter() - t0
-    steps = int(round(duration * truth.tick_rate_hz / truth.step_ticks))
-    cmd = ActuatorInput(thrust_N=0.8 * sc.vehicle.engine.thrust_max_N,
-                        torque_B_Nm=np.array([0.5, -0.3, 0.1]))
+    steps = round(duration * truth.tick_rate_hz / truth.step_ticks)
+    cmd = ActuatorInput(
+        thrust_N=0.8 * sc.vehicle.engine.thrust_max_N, torque_B_Nm=np.array([0.5, -0.3, 0.1])
+    )
     truth.step(cmd)  # compile/warm up
     truth.reset()
     t0 = time.perf_counter()
@@ -281,9 +295,13 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         print("gravity evaluation (compiled kernel, best of 5):")
         for k, v in us.items():
             print(f"  degree {k:>4}: {v:10.2f} us")
-    print(f"truth model: {flown:g} s of flight, degree {sc.truth.gravity_degree}, third bodies "
-          f"{','.join(sc.truth.third_bodies) or 'none'}, rotation {sc.truth.rotation}, "
-          f"RK4 step {1e3 * out['rk4_step_s']:.3f} ms ({steps} steps)")
-    print(f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
-          f"{out['real_time_factor']:.1f}x real time; build {build_s:.2f} s")
+    print(
+        f"truth model: {flown:g} s of flight, degree {sc.truth.gravity_degree}, third bodies "
+        f"{','.join(sc.truth.third_bodies) or 'none'}, rotation {sc.truth.rotation}, "
+        f"RK4 step {1e3 * out['rk4_step_s']:.3f} ms ({steps} steps)"
+    )
+    print(
+        f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
+        f"{out['real_time_factor']:.1f}x real time; build {build_s:.2f} s"
+    )
     return 0

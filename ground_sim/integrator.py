@@ -13,7 +13,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ground_sim.dynamics.equations import H_SIZE, derivative, rk4_step
+from ground_sim.dynamics.equations import (
+    H_DIR,
+    H_INERTIA,
+    H_OMEGA_MOON,
+    H_SIZE,
+    derivative,
+    rk4_step,
+)
 from ground_sim.dynamics.model import EnvironmentModel
 from ground_sim.dynamics.state import STATE_SIZE
 
@@ -37,6 +44,11 @@ class Rk4Integrator:
         self.normalize_quaternion = bool(normalize_quaternion)
         self.y = np.zeros(STATE_SIZE)
         self.held = np.zeros(H_SIZE)
+        # harmless defaults for a bare integrator (no thrust, unit inertia, no lag);
+        # TruthModel fills every entry before each step
+        self.held[H_INERTIA : H_INERTIA + 3] = 1.0
+        self.held[H_DIR + 2] = 1.0
+        self.held[H_OMEGA_MOON] = env.omega_moon_rad_s
         self.tick = 0
         self._scratch = np.zeros(5 * STATE_SIZE + 6)
         self._dy = np.zeros(STATE_SIZE)
@@ -66,6 +78,12 @@ class Rk4Integrator:
     def derivative(self, t_s: float, y: Array) -> Array:
         """``f(t, y)`` with the current ``held`` inputs (for references such as DOP853)."""
         out = np.zeros(STATE_SIZE)
-        derivative(t_s, np.ascontiguousarray(y, dtype=float), self.held, *self._args,
-                   self._scratch[5 * STATE_SIZE :], out)
+        derivative(
+            t_s,
+            np.ascontiguousarray(y, dtype=float),
+            self.held,
+            *self._args,
+            self._scratch[5 * STATE_SIZE :],
+            out,
+        )
         return out

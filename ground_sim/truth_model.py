@@ -106,8 +106,11 @@ class TruthModel:
         self.pos_div = divisor(
             self.tick_rate_hz, sc.sensors.position_rate_hz, "sensors.position_rate_hz"
         )
-        for name, d in (("imu", self.imu_div), ("star tracker", self.st_div),
-                        ("position", self.pos_div)):
+        for name, d in (
+            ("imu", self.imu_div),
+            ("star tracker", self.st_div),
+            ("position", self.pos_div),
+        ):
             if d % self.step_ticks:
                 raise ConfigError(
                     f"{self.step_ticks} ticks per RK4 step do not divide the {name} period of "
@@ -130,7 +133,7 @@ class TruthModel:
         self.rcs = RcsActuator(sc.vehicle, sc.actuators)
         self.seed = int(sc.sensors.seed if seed is None else seed)
         self._initial = pdi_initial_state(sc) if initial is None else initial
-        self._ap_tick = int(round(ap_tick))
+        self._ap_tick = round(ap_tick)
         self._torque = np.zeros(3)
         self._arm = np.zeros(3)
         self._f_B = np.zeros(3)
@@ -245,8 +248,9 @@ class TruthModel:
         self, n_steps: int, thrust_N: float, torque_B_Nm: Array | None = None
     ) -> TruthState:
         """Step ``n_steps`` with a constant command (benchmarks, tests); returns the end state."""
-        cmd = ActuatorInput(thrust_N=thrust_N,
-                            torque_B_Nm=np.zeros(3) if torque_B_Nm is None else torque_B_Nm)
+        cmd = ActuatorInput(
+            thrust_N=thrust_N, torque_B_Nm=np.zeros(3) if torque_B_Nm is None else torque_B_Nm
+        )
         for _ in range(n_steps):
             self.step(cmd)
         return self.state()
@@ -257,7 +261,7 @@ def ticks_of(seconds: float, tick_rate_hz: int) -> int:
     n = seconds * tick_rate_hz
     if abs(n - round(n)) > 1e-6:
         raise ConfigError(f"{seconds:g} s is not on the 1/{tick_rate_hz} s grid", key="time")
-    return int(round(n))
+    return round(n)
 
 
 __all__ = ["SensorFrame", "TruthModel", "build_environment", "ticks_of"]

@@ -223,7 +223,10 @@ class TruthConfig:
     """Truth-model environment and time keeping (ground_sim only; thesis 3.5, 6, A.3)."""
 
     gravity_degree: int = spec(
-        "", lo=0, hi=1200, default=100,
+        "",
+        lo=0,
+        hi=1200,
+        default=100,
         doc="GRGM1200A degree and order (0 = point mass; ch. 6: 100 MBP, 140 AP)",
     )
     rotation: bool = spec(default=True, doc="the Moon rotates (I and C frames, 3.2/3.4)")
@@ -278,12 +281,12 @@ class SensorsConfig:
         "rad/s", lo=0.0, default=0.0, doc="per-flight bias 1-sigma (Table 8.1: 5e-9)"
     )
     gyro_scale_sigma: float = spec("", lo=0.0, default=0.0, doc="s_p,q,r 1-sigma (8.1: 1e-4)")
-    gyro_misalignment_sigma: float = spec(
-        "", lo=0.0, default=0.0, doc="m_pq.. 1-sigma (8.1: 1e-3)"
-    )
+    gyro_misalignment_sigma: float = spec("", lo=0.0, default=0.0, doc="m_pq.. 1-sigma (8.1: 1e-3)")
     star_tracker_rate_hz: float = spec("Hz", lo=0.0, lo_open=True, default=10.0, doc="rate")
     star_tracker_noise_rad: Vec3 = spec(
-        "rad", lo=0.0, default=(1.7453292519943296e-05,) * 3,
+        "rad",
+        lo=0.0,
+        default=(1.7453292519943296e-05,) * 3,
         doc="about x, y, z of B, 1-sigma (Table 8.3: 0.001 deg)",
     )
     position_rate_hz: float = spec(
@@ -301,7 +304,10 @@ class ActuatorsConfig:
         "s", lo=0.0, hi=10.0, default=0.0, doc="first-order thrust time constant; 0 = none"
     )
     rcs_torque_error: Vec3 = spec(
-        "", lo=-0.5, hi=0.5, default=(0.0, 0.0, 0.0),
+        "",
+        lo=-0.5,
+        hi=0.5,
+        default=(0.0, 0.0, 0.0),
         doc="fractional torque error per axis (7.3: +-0.1)",
     )
     thrust_misalignment_deg: float = spec(
@@ -311,7 +317,10 @@ class ActuatorsConfig:
         "deg", lo=-360.0, hi=360.0, default=0.0, doc="direction of the tilt from +x_B"
     )
     mass_error_kg: float = spec(
-        "kg", lo=-500.0, hi=500.0, default=0.0,
+        "kg",
+        lo=-500.0,
+        hi=500.0,
+        default=0.0,
         doc="true dry mass minus the flight software's (7.3: +10)",
     )
 

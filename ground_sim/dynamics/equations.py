@@ -123,8 +123,9 @@ def derivative(
         thrust = 0.0  # tank empty: the engine flames out
     # gravity (eqs. 3.23-3.26) in I
     g = tmp[0:3]
-    gravity_accel_I(t, rx, ry, rz, held[H_OMEGA_MOON], degree, gm, radius,
-                    A, B, F, C, S, G0, work, g)
+    gravity_accel_I(
+        t, rx, ry, rz, held[H_OMEGA_MOON], degree, gm, radius, A, B, F, C, S, G0, work, g
+    )
     # third bodies (eq. 3.30)
     R = tmp[3:6]
     for b in range(tb_gm.shape[0]):
@@ -208,21 +209,97 @@ def rk4_step(
     k4 = scratch[3 * n : 4 * n]
     ys = scratch[4 * n : 5 * n]
     tmp = scratch[5 * n : 5 * n + 6]
-    derivative(t0, y, held, degree, gm, radius, A, B, F, C, S, G0, work,
-               tb_gm, tb_step, tb_pos, tb_vel, tmp, k1)
+    derivative(
+        t0,
+        y,
+        held,
+        degree,
+        gm,
+        radius,
+        A,
+        B,
+        F,
+        C,
+        S,
+        G0,
+        work,
+        tb_gm,
+        tb_step,
+        tb_pos,
+        tb_vel,
+        tmp,
+        k1,
+    )
     hh = 0.5 * h
     for i in range(n):
         ys[i] = y[i] + hh * k1[i]
-    derivative(t0 + hh, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
-               tb_gm, tb_step, tb_pos, tb_vel, tmp, k2)
+    derivative(
+        t0 + hh,
+        ys,
+        held,
+        degree,
+        gm,
+        radius,
+        A,
+        B,
+        F,
+        C,
+        S,
+        G0,
+        work,
+        tb_gm,
+        tb_step,
+        tb_pos,
+        tb_vel,
+        tmp,
+        k2,
+    )
     for i in range(n):
         ys[i] = y[i] + hh * k2[i]
-    derivative(t0 + hh, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
-               tb_gm, tb_step, tb_pos, tb_vel, tmp, k3)
+    derivative(
+        t0 + hh,
+        ys,
+        held,
+        degree,
+        gm,
+        radius,
+        A,
+        B,
+        F,
+        C,
+        S,
+        G0,
+        work,
+        tb_gm,
+        tb_step,
+        tb_pos,
+        tb_vel,
+        tmp,
+        k3,
+    )
     for i in range(n):
         ys[i] = y[i] + h * k3[i]
-    derivative(t0 + h, ys, held, degree, gm, radius, A, B, F, C, S, G0, work,
-               tb_gm, tb_step, tb_pos, tb_vel, tmp, k4)
+    derivative(
+        t0 + h,
+        ys,
+        held,
+        degree,
+        gm,
+        radius,
+        A,
+        B,
+        F,
+        C,
+        S,
+        G0,
+        work,
+        tb_gm,
+        tb_step,
+        tb_pos,
+        tb_vel,
+        tmp,
+        k4,
+    )
     h6 = h / 6.0
     for i in range(n):
         y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

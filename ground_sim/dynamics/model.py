@@ -51,6 +51,18 @@ class EnvironmentModel:
         """Arguments of the compiled kernels after ``held`` (degree ... tb_vel)."""
         g = self.gravity
         return (
-            g.degree, g.gm_m3_s2, g.radius_m, g.A, g.B, g.F, g.C, g.S, g.G0, g.work,
-            self.tb_gm, self.tb_step_s, self.tb_pos, self.tb_vel,
+            g.degree,
+            g.gm_m3_s2,
+            g.radius_m,
+            g.A,
+            g.B,
+            g.F,
+            g.C,
+            g.S,
+            g.G0,
+            g.work,
+            self.tb_gm,
+            self.tb_step_s,
+            self.tb_pos,
+            self.tb_vel,
         )

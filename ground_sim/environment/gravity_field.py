@@ -99,7 +99,9 @@ def _read_header(path: Path) -> tuple[float, float, int]:
     return radius_km * 1e3, gm_km3_s2 * 1e9, nmax
 
 
-def parse_shadr(path: Path, degree: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float, float]:
+def parse_shadr(
+    path: Path, degree: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, float]:
     """Parse the PDS SHADR table up to ``degree``: ``(C, S, gm_m3_s2, radius_m)``.
 
     Reads only ``degree (degree + 3) / 2`` coefficient rows (degrees 1..degree).
@@ -173,7 +175,7 @@ def _load_cached(path_str: str, degree: int) -> GravityField:
             return GravityField(C=C, S=S, gm_m3_s2=gm, radius_m=radius, source=str(path))
         except (OSError, KeyError, ValueError):
             pass  # a damaged cache file is re-parsed and rewritten below
-    radius_m, _, nmax = _read_header(path)
+    _, _, nmax = _read_header(path)
     parse_degree = min(max(degree, _MIN_CACHED_DEGREE), nmax)
     C, S, gm, radius = parse_shadr(path, parse_degree)
     try:
@@ -201,8 +203,10 @@ def load_gravity_field(degree: int, path: str | Path | None = None) -> GravityFi
     Raises :class:`ConfigError` (key ``gravity degree``) for a degree outside [0, 1200].
     """
     if isinstance(degree, bool) or not isinstance(degree, int | np.integer):
-        raise ConfigError(f"expected an integer in [0, {GRGM1200A_MAX_DEGREE}], got {degree!r}",
-                          key="gravity degree")
+        raise ConfigError(
+            f"expected an integer in [0, {GRGM1200A_MAX_DEGREE}], got {degree!r}",
+            key="gravity degree",
+        )
     if not 0 <= int(degree) <= GRGM1200A_MAX_DEGREE:
         raise ConfigError(
             f"{degree!r} is out of range; allowed [0, {GRGM1200A_MAX_DEGREE}]", key="gravity degree"

@@ -35,8 +35,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ground_sim.environment.gravity_field import GravityField
 from flightsw.errors import ConfigError
+from ground_sim.environment.gravity_field import GravityField
 
 Array = NDArray[np.float64]
 
@@ -215,8 +215,9 @@ class SphericalHarmonicGravity:
 
     def __init__(self, field: GravityField, degree: int, gm_m3_s2: float | None = None) -> None:
         if isinstance(degree, bool) or not isinstance(degree, int | np.integer):
-            raise ConfigError(f"expected an integer in [0, {field.degree}], got {degree!r}",
-                              key="gravity degree")
+            raise ConfigError(
+                f"expected an integer in [0, {field.degree}], got {degree!r}", key="gravity degree"
+            )
         if not 0 <= degree <= field.degree:
             raise ConfigError(
                 f"{degree!r} is out of range; allowed [0, {field.degree}]", key="gravity degree"
@@ -240,8 +241,20 @@ class SphericalHarmonicGravity:
         """Acceleration [m/s^2] in the body-fixed frame at body-fixed position ``r_C_m`` [m]."""
         a = np.empty(3) if out is None else out
         sh_accel_kernel(
-            float(r_C_m[0]), float(r_C_m[1]), float(r_C_m[2]), self.degree, self.gm_m3_s2,
-            self.radius_m, self.A, self.B, self.F, self.C, self.S, self.G0, self.work, a,
+            float(r_C_m[0]),
+            float(r_C_m[1]),
+            float(r_C_m[2]),
+            self.degree,
+            self.gm_m3_s2,
+            self.radius_m,
+            self.A,
+            self.B,
+            self.F,
+            self.C,
+            self.S,
+            self.G0,
+            self.work,
+            a,
         )
         return a
 
@@ -249,8 +262,19 @@ class SphericalHarmonicGravity:
         """Potential ``V = -U`` of eq. 3.23 [m^2/s^2] at body-fixed ``r_C_m`` [m]."""
         return float(
             sh_accel_kernel(
-                float(r_C_m[0]), float(r_C_m[1]), float(r_C_m[2]), self.degree, self.gm_m3_s2,
-                self.radius_m, self.A, self.B, self.F, self.C, self.S, self.G0, self.work,
+                float(r_C_m[0]),
+                float(r_C_m[1]),
+                float(r_C_m[2]),
+                self.degree,
+                self.gm_m3_s2,
+                self.radius_m,
+                self.A,
+                self.B,
+                self.F,
+                self.C,
+                self.S,
+                self.G0,
+                self.work,
                 self._out,
             )
         )

@@ -45,7 +45,7 @@ def de421_path() -> str:
 
 
 @functools.lru_cache(maxsize=1)
-def _kernel():  # noqa: ANN202 - jplephem has no type hints
+def _kernel():
     from jplephem.spk import SPK
 
     return SPK.open(de421_path())
@@ -88,7 +88,7 @@ class ThirdBodyTable:
         cls, epoch: Epoch, span_s: float, bodies: tuple[str, ...] = BODIES, step_s: float = 30.0
     ) -> ThirdBodyTable:
         """Tabulate ``bodies`` over ``[0, span_s]`` (plus one node) from DE421."""
-        n = int(math.ceil(span_s / step_s)) + 2
+        n = math.ceil(span_s / step_s) + 2
         t = np.arange(n) * step_s
         R = R_I_from_icrf(epoch.days_from_j2000_tdb)
         pos = np.zeros((len(bodies), n, 3))
@@ -121,7 +121,7 @@ def hermite_position(t_s: float, step_s: float, pos: Array, vel: Array, out: Arr
     """Cubic Hermite interpolation of tabulated position/velocity at ``t_s`` into ``out``."""
     n = pos.shape[0]
     x = t_s / step_s
-    i = int(math.floor(x))
+    i = math.floor(x)
     if i < 0:
         i = 0
     if i > n - 2:
@@ -160,6 +160,12 @@ def third_body_accel(r_x: float, r_y: float, r_z: float, R: Array, gm: float, ou
 def third_body_accel_I(r_I_m: Array, R_I_m: Array, gm_m3_s2: float) -> Array:
     """Eq. 3.30 [m/s^2] for one body at spacecraft position ``r_I_m`` (Moon -> body ``R_I_m``)."""
     out = np.zeros(3)
-    third_body_accel(float(r_I_m[0]), float(r_I_m[1]), float(r_I_m[2]),
-                     np.asarray(R_I_m, dtype=float), float(gm_m3_s2), out)
+    third_body_accel(
+        float(r_I_m[0]),
+        float(r_I_m[1]),
+        float(r_I_m[2]),
+        np.asarray(R_I_m, dtype=float),
+        float(gm_m3_s2),
+        out,
+    )
     return out

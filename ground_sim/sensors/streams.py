@@ -18,7 +18,9 @@ def sensor_generator(seed: int, name: str) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(ss))
 
 
-def error_matrix(rng: np.random.Generator, scale_sigma: float, misalignment_sigma: float) -> np.ndarray:
+def error_matrix(
+    rng: np.random.Generator, scale_sigma: float, misalignment_sigma: float
+) -> np.ndarray:
     """``M = I + [[s_x, m_xy, m_xz], [m_yx, s_y, m_yz], [m_zx, m_zy, s_z]]`` (eqs. 8.12/8.13),
     scale factors ~ N(0, scale_sigma), misalignments ~ N(0, misalignment_sigma), drawn once.
     """

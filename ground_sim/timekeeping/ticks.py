@@ -41,5 +41,7 @@ class TickClock:
         x = seconds * self.tick_rate_hz
         n = round(x)
         if abs(x - n) > 1e-6:
-            raise ConfigError(f"{seconds!r} s is not a multiple of 1/{self.tick_rate_hz} s", key=key)
+            raise ConfigError(
+                f"{seconds!r} s is not a multiple of 1/{self.tick_rate_hz} s", key=key
+            )
         return int(n)
