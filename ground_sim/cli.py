@@ -91,6 +91,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="2,10,50,100,140,200,400,660",
         help="comma-separated degrees for the us/eval table",
     )
+    t.add_argument(
+        "--profile", action="store_true", help="also print a cProfile of the flight (slower)"
+    )
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=cmd_bench_truth)
 
@@ -274,6 +277,26 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         truth.step(cmd)
     run_s = time.perf_counter() - t0
     flown = steps * truth.step_ticks / truth.tick_rate_hz
+    profile_rows = []
+    if args.profile:
+        import cProfile
+        import pstats
+
+        truth.reset()
+        prof = cProfile.Profile()
+        prof.enable()
+        for _ in range(steps):
+            truth.step(cmd)
+        prof.disable()
+        stats = pstats.Stats(prof)
+        total = sum(v[2] for v in stats.stats.values())
+        for (file, line, name), (_cc, ncalls, tt, _ct, _) in sorted(
+            stats.stats.items(), key=lambda kv: -kv[1][2]
+        )[:10]:
+            where = f"{file.rsplit('/', 2)[-1] if '/' in file else file}:{line}({name})"
+            profile_rows.append(
+                {"function": where, "calls": ncalls, "self_s": tt, "share": tt / total}
+            )
     out = {
         "gravity_us_per_eval": {str(k): v for k, v in us.items()},
         "flight_s": flown,
@@ -288,6 +311,8 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         "us_per_step": 1e6 * run_s / max(steps, 1),
         "real_time_factor": flown / run_s if run_s > 0 else math.inf,
     }
+    if profile_rows:
+        out["profile"] = profile_rows
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
@@ -304,4 +329,11 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
         f"{out['real_time_factor']:.1f}x real time; build {build_s:.2f} s"
     )
+    if profile_rows:
+        print("profile of the same flight (cProfile self time, top 10):")
+        for row in profile_rows:
+            print(
+                f"  {100 * row['share']:5.1f} %  {row['self_s']:7.3f} s  {row['calls']:>8}  "
+                f"{row['function']}"
+            )
     return 0

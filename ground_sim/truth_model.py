@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightsw.errors import ConfigError
+from flightsw.mission.geometry import site_frame
 from flightsw.mission.scenario import Scenario
 from flightsw.vehicle import MassModel
 from ground_sim.actuators import ActuatorInput, MainEngine, RcsActuator
@@ -129,13 +130,13 @@ class TruthModel:
             sc.vehicle, dry_mass_kg=sc.vehicle.dry_mass_kg + sc.actuators.mass_error_kg
         )
         self.mass_model = MassModel(self.vehicle)
+        self.site = site_frame(sc, rotation=cfg.rotation)
         self.engine = MainEngine(sc.vehicle.engine, sc.actuators)
         self.rcs = RcsActuator(sc.vehicle, sc.actuators)
         self.seed = int(sc.sensors.seed if seed is None else seed)
         self._initial = pdi_initial_state(sc) if initial is None else initial
         self._ap_tick = round(ap_tick)
         self._torque = np.zeros(3)
-        self._arm = np.zeros(3)
         self._f_B = np.zeros(3)
         self.frame: SensorFrame | None = None
         self.reset()
@@ -154,6 +155,11 @@ class TruthModel:
     def state(self) -> TruthState:
         """A copy of the true state at the current tick."""
         return TruthState.from_vector(self.tick, self.t_s, self.integrator.y)
+
+    def state_L(self) -> tuple[Array, Array]:
+        """Position [m] and surface-relative velocity [m/s] in the landing-site frame L."""
+        y = self.integrator.y
+        return self.site.state_L_from_I(y[R_I], y[V_I], self.t_s)
 
     @property
     def y(self) -> Array:
@@ -179,36 +185,50 @@ class TruthModel:
         self.imu = Imu(self.scenario.sensors, self.seed)
         self.star_tracker = StarTracker(self.scenario.sensors, self.seed)
         self.visual_nav = VisualNavigation(self.scenario.sensors, self.seed, self._ap_tick)
+        self._fill_constant_held()
         self._fill_held(0.0, np.zeros(3))
         self.frame = self._sample()
         return self.frame
 
     # ------------------------------------------------------------------ stepping
+    def _fill_constant_held(self) -> None:
+        held = self.integrator.held
+        held[eq.H_DIR : eq.H_DIR + 3] = self.engine.direction_B
+        held[eq.H_INV_VE] = self.engine.inv_exhaust_velocity_s_m
+        held[eq.H_DRY_MASS] = self.vehicle.dry_mass_kg
+        held[eq.H_LAG] = self.engine.lag_s
+        held[eq.H_OMEGA_MOON] = self.env.omega_moon_rad_s
+
     def _fill_held(self, thrust_cmd_N: float, torque_cmd_B_Nm: Array) -> None:
+        """Held inputs of the next step: limited command, mass properties at mid-step."""
         held = self.integrator.held
         y = self.integrator.y
         T = self.engine.limit(float(thrust_cmd_N))
-        self.rcs.apply(torque_cmd_B_Nm, self._torque)
+        tq = self.rcs.apply(torque_cmd_B_Nm, self._torque)
         lag = self.engine.lag_s
+        dry = self.vehicle.dry_mass_kg
+        mass = float(y[MASS])
         if lag <= 0.0:
-            y[THRUST] = T if y[MASS] > self.vehicle.dry_mass_kg else 0.0
+            y[THRUST] = T if mass > dry else 0.0
+            T_now = T
+        else:
+            T_now = float(y[THRUST])
         # mass properties at the step's mid-point mass (second order in h)
-        h = self.integrator.step_s
-        T_now = y[THRUST] if lag > 0.0 else T
-        m_mid = y[MASS] - 0.5 * h * T_now * self.engine.inv_exhaust_velocity_s_m
-        m_p = min(max(m_mid - self.vehicle.dry_mass_kg, 0.0), self.mass_model.capacity_kg)
+        m_mid = mass - 0.5 * self.integrator.step_s * T_now * self.engine.inv_exhaust_velocity_s_m
+        m_p = m_mid - dry
+        if m_p < 0.0:
+            m_p = 0.0
+        elif m_p > self.mass_model.capacity_kg:
+            m_p = self.mass_model.capacity_kg
         props = self.mass_model.properties(m_p)
         held[eq.H_THRUST_CMD] = T
-        held[eq.H_TORQUE : eq.H_TORQUE + 3] = self._torque
-        held[eq.H_DIR : eq.H_DIR + 3] = self.engine.direction_B
-        held[eq.H_ARM : eq.H_ARM + 3] = self.engine.arm_B(props.h_cm_m, self._arm)
+        held[eq.H_TORQUE] = tq[0]
+        held[eq.H_TORQUE + 1] = tq[1]
+        held[eq.H_TORQUE + 2] = tq[2]
+        held[eq.H_ARM + 2] = -props.h_cm_m  # engine on the bottom plane, on the axis
         held[eq.H_INERTIA] = props.I_xx_kg_m2
         held[eq.H_INERTIA + 1] = props.I_yy_kg_m2
         held[eq.H_INERTIA + 2] = props.I_zz_kg_m2
-        held[eq.H_INV_VE] = self.engine.inv_exhaust_velocity_s_m
-        held[eq.H_DRY_MASS] = self.vehicle.dry_mass_kg
-        held[eq.H_LAG] = lag
-        held[eq.H_OMEGA_MOON] = self.env.omega_moon_rad_s
 
     def step(self, command: ActuatorInput) -> SensorFrame:
         """Hold ``command`` over one RK4 step, advance the tick, return the new sensor frame."""

@@ -182,3 +182,12 @@ def test_pdi_state_and_gates() -> None:
     assert np.linalg.norm(r_tg) - 1737.4e3 == pytest.approx(15.0, abs=0.1)
     # AG velocity includes the surface speed of the rotating Moon (~4.6 m/s at the equator)
     assert np.linalg.norm(v_ag) == pytest.approx(math.hypot(67.0 + 4.627, 60.0), abs=0.05)
+
+
+def test_state_in_the_landing_site_frame() -> None:
+    sc = _scenario(rotation=True)
+    truth = TruthModel(sc)
+    r_L, v_L = truth.state_L()
+    # PDI: 630 km of arc before the site, flying east (+y_L), 10 km up
+    assert r_L[1] < -6.0e5 and abs(r_L[0]) < 1.0
+    assert v_L[1] > 1.6e3 and abs(v_L[0]) < 1e-6

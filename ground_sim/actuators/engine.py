@@ -42,11 +42,3 @@ class MainEngine:
     def inv_exhaust_velocity_s_m(self) -> float:
         """``1 / (g0 Isp)`` [s/m] (eq. 3.22)."""
         return self.limits.alpha_s_m
-
-    @staticmethod
-    def arm_B(h_cm_m: float, out: Array) -> Array:
-        """Point of application (engine on the bottom plane) w.r.t. the centre of mass [m]."""
-        out[0] = 0.0
-        out[1] = 0.0
-        out[2] = -h_cm_m
-        return out

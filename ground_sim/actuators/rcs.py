@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -24,13 +22,19 @@ class RcsActuator:
     def __init__(self, vehicle: VehicleConfig, actuators: ActuatorsConfig) -> None:
         self.capacity_Nm = RcsLayout.from_vehicle(vehicle).torque_capacity_Nm()
         self.scale = 1.0 + np.asarray(actuators.rcs_torque_error, dtype=float)
+        self._cap = tuple(float(c) for c in self.capacity_Nm)
+        self._scale = tuple(float(s) for s in self.scale)
 
     def apply(self, torque_cmd_B_Nm: Array, out: Array) -> Array:
         """Torque acting on the vehicle in B [N m] for the command ``torque_cmd_B_Nm``."""
         for i in range(3):
             c = float(torque_cmd_B_Nm[i])
-            if math.isnan(c):
+            cap = self._cap[i]
+            if c > cap:
+                c = cap
+            elif c < -cap:
+                c = -cap
+            elif c != c:  # NaN
                 c = 0.0
-            cap = float(self.capacity_Nm[i])
-            out[i] = min(max(c, -cap), cap) * float(self.scale[i])
+            out[i] = c * self._scale[i]
         return out
