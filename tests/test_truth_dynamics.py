@@ -188,6 +188,11 @@ def test_state_in_the_landing_site_frame() -> None:
     sc = _scenario(rotation=True)
     truth = TruthModel(sc)
     r_L, v_L = truth.state_L()
-    # PDI: 630 km of arc before the site, flying east (+y_L), 10 km up
-    assert r_L[1] < -6.0e5 and abs(r_L[0]) < 1.0
-    assert v_L[1] > 1.6e3 and abs(v_L[0]) < 1e-6
+    # PDI: 630 km of arc before the site (20.8 deg of the Moon), flying east (+y_L)
+    theta = 630e3 / 1737.4e3
+    assert r_L[1] == pytest.approx(-1747.4e3 * math.sin(theta), rel=1e-9)
+    assert abs(r_L[0]) < 1e-6
+    v_I = truth.state().v_I_m_s
+    surface = sc.moon.rotation_rate_rad_s * 1747.4e3  # the co-rotating frame's speed there
+    assert np.linalg.norm(v_L) == pytest.approx(np.linalg.norm(v_I) - surface, abs=0.01)
+    assert v_L[1] == pytest.approx(np.linalg.norm(v_L) * math.cos(theta), rel=1e-9)
