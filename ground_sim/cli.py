@@ -92,6 +92,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="comma-separated degrees for the us/eval table",
     )
     t.add_argument(
+        "--stride",
+        default="1",
+        help="RK4 steps per call: 1 = step() every tick (the SIL worst case), N = advance(N)",
+    )
+    t.add_argument(
         "--profile", action="store_true", help="also print a cProfile of the flight (slower)"
     )
     t.add_argument("--json", action="store_true", help="print one JSON object")
@@ -272,10 +277,22 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
     )
     truth.step(cmd)  # compile/warm up
     truth.reset()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        truth.step(cmd)
-    run_s = time.perf_counter() - t0
+    stride = int(_finite(args.stride, "--stride", 1, 1e6, "steps"))
+
+    def fly() -> None:
+        if stride == 1:
+            for _ in range(steps):
+                truth.step(cmd)
+        else:
+            done = 0
+            while done < steps:
+                n = min(stride, steps - done)
+                truth.advance(cmd, n)
+                done += n
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    fly()
+    run_s, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     flown = steps * truth.step_ticks / truth.tick_rate_hz
     profile_rows = []
     if args.profile:
@@ -285,8 +302,7 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         truth.reset()
         prof = cProfile.Profile()
         prof.enable()
-        for _ in range(steps):
-            truth.step(cmd)
+        fly()
         prof.disable()
         stats = pstats.Stats(prof)
         total = sum(v[2] for v in stats.stats.values())
@@ -306,8 +322,10 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         "tick_rate_hz": truth.tick_rate_hz,
         "rk4_step_s": truth.step_ticks / truth.tick_rate_hz,
         "steps": steps,
+        "steps_per_call": stride,
         "build_s": build_s,
         "wall_s": run_s,
+        "cpu_s": cpu_s,
         "us_per_step": 1e6 * run_s / max(steps, 1),
         "real_time_factor": flown / run_s if run_s > 0 else math.inf,
     }
@@ -327,7 +345,7 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
     )
     print(
         f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
-        f"{out['real_time_factor']:.1f}x real time; build {build_s:.2f} s"
+        f"{out['real_time_factor']:.1f}x real time; {cpu_s:.2f} s CPU; build {build_s:.2f} s"
     )
     if profile_rows:
         print("profile of the same flight (cProfile self time, top 10):")

@@ -19,8 +19,11 @@ from ground_sim.dynamics.equations import (
     H_OMEGA_MOON,
     H_SIZE,
     derivative,
+    hold_mass_properties,
+    propagate,
     rk4_step,
 )
+from ground_sim.dynamics.mass_table import MassPropertyTable
 from ground_sim.dynamics.model import EnvironmentModel
 from ground_sim.dynamics.state import STATE_SIZE
 
@@ -51,6 +54,7 @@ class Rk4Integrator:
         self.held[H_OMEGA_MOON] = env.omega_moon_rad_s
         self.tick = 0
         self._scratch = np.zeros(5 * STATE_SIZE + 6)
+        self._scratch_mp = np.zeros(5 * STATE_SIZE + 6 + 4)
         self._dy = np.zeros(STATE_SIZE)
         self._args = env.kernel_args()
 
@@ -74,6 +78,40 @@ class Rk4Integrator:
         h = self.step_ticks / self.tick_rate_hz
         rk4_step(t0, h, self.y, self.held, *self._args, self._scratch, self.normalize_quaternion)
         self.tick += self.step_ticks
+
+    def propagate(self, n_steps: int, mass_table: MassPropertyTable) -> None:
+        """``n_steps`` steps with the current held command in one compiled loop; the mass
+        properties (held inertia and engine arm) are refreshed from ``mass_table`` at every
+        step's mid-point mass."""
+        if n_steps <= 0:
+            return
+        self.tick = propagate(
+            int(n_steps),
+            self.tick,
+            self.tick_rate_hz,
+            self.step_ticks,
+            self.y,
+            self.held,
+            *self._args,
+            mass_table.values,
+            mass_table.step_kg,
+            mass_table.capacity_kg,
+            self._scratch_mp,
+            self.normalize_quaternion,
+        )
+
+    def hold_mass_properties(self, mass_table: MassPropertyTable) -> None:
+        """Held thrust state, inertia and engine arm for the next step (as
+        :meth:`propagate` does before every step)."""
+        hold_mass_properties(
+            self.step_s,
+            self.y,
+            self.held,
+            mass_table.values,
+            mass_table.step_kg,
+            mass_table.capacity_kg,
+            self._scratch_mp[-4:],
+        )
 
     def derivative(self, t_s: float, y: Array) -> Array:
         """``f(t, y)`` with the current ``held`` inputs (for references such as DOP853)."""

@@ -30,6 +30,7 @@ from flightsw.mission.scenario import Scenario
 from flightsw.vehicle import MassModel
 from ground_sim.actuators import ActuatorInput, MainEngine, RcsActuator
 from ground_sim.dynamics import equations as eq
+from ground_sim.dynamics.mass_table import MassPropertyTable
 from ground_sim.dynamics.model import EnvironmentModel
 from ground_sim.dynamics.state import MASS, OMEGA_B, Q_BI, R_I, STATE_SIZE, THRUST, V_I, TruthState
 from ground_sim.environment.gravity_field import load_gravity_field
@@ -130,6 +131,7 @@ class TruthModel:
             sc.vehicle, dry_mass_kg=sc.vehicle.dry_mass_kg + sc.actuators.mass_error_kg
         )
         self.mass_model = MassModel(self.vehicle)
+        self.mass_table = MassPropertyTable(self.mass_model)
         self.site = site_frame(sc, rotation=cfg.rotation)
         self.engine = MainEngine(sc.vehicle.engine, sc.actuators)
         self.rcs = RcsActuator(sc.vehicle, sc.actuators)
@@ -186,7 +188,7 @@ class TruthModel:
         self.star_tracker = StarTracker(self.scenario.sensors, self.seed)
         self.visual_nav = VisualNavigation(self.scenario.sensors, self.seed, self._ap_tick)
         self._fill_constant_held()
-        self._fill_held(0.0, np.zeros(3))
+        self._set_command(0.0, np.zeros(3))
         self.frame = self._sample()
         return self.frame
 
@@ -199,48 +201,53 @@ class TruthModel:
         held[eq.H_LAG] = self.engine.lag_s
         held[eq.H_OMEGA_MOON] = self.env.omega_moon_rad_s
 
-    def _fill_held(self, thrust_cmd_N: float, torque_cmd_B_Nm: Array) -> None:
-        """Held inputs of the next step: limited command, mass properties at mid-step."""
+    def _set_command(self, thrust_cmd_N: float, torque_cmd_B_Nm: Array) -> None:
+        """Held command of the next steps (after the engine and RCS models) and the mass
+        properties for the first of them."""
         held = self.integrator.held
-        y = self.integrator.y
-        T = self.engine.limit(float(thrust_cmd_N))
+        held[eq.H_THRUST_CMD] = self.engine.limit(float(thrust_cmd_N))
         tq = self.rcs.apply(torque_cmd_B_Nm, self._torque)
-        lag = self.engine.lag_s
-        dry = self.vehicle.dry_mass_kg
-        mass = float(y[MASS])
-        if lag <= 0.0:
-            y[THRUST] = T if mass > dry else 0.0
-            T_now = T
-        else:
-            T_now = float(y[THRUST])
-        # mass properties at the step's mid-point mass (second order in h)
-        m_mid = mass - 0.5 * self.integrator.step_s * T_now * self.engine.inv_exhaust_velocity_s_m
-        m_p = m_mid - dry
-        if m_p < 0.0:
-            m_p = 0.0
-        elif m_p > self.mass_model.capacity_kg:
-            m_p = self.mass_model.capacity_kg
-        props = self.mass_model.properties(m_p)
-        held[eq.H_THRUST_CMD] = T
         held[eq.H_TORQUE] = tq[0]
         held[eq.H_TORQUE + 1] = tq[1]
         held[eq.H_TORQUE + 2] = tq[2]
-        held[eq.H_ARM + 2] = -props.h_cm_m  # engine on the bottom plane, on the axis
-        held[eq.H_INERTIA] = props.I_xx_kg_m2
-        held[eq.H_INERTIA + 1] = props.I_yy_kg_m2
-        held[eq.H_INERTIA + 2] = props.I_zz_kg_m2
+        self.integrator.hold_mass_properties(self.mass_table)
+
+    def _next_sample_tick(self) -> int:
+        k = self.tick
+        return min(k + d - k % d for d in (self.imu_div, self.st_div, self.pos_div))
 
     def step(self, command: ActuatorInput) -> SensorFrame:
         """Hold ``command`` over one RK4 step, advance the tick, return the new sensor frame."""
-        t_end = (self.tick + self.step_ticks) / self.tick_rate_hz
+        self._check_span(self.step_ticks)
+        self._set_command(command.thrust_N, command.torque_B_Nm)
+        self.integrator.propagate(1, self.mass_table)
+        self.frame = self._sample()
+        return self.frame
+
+    def advance(self, command: ActuatorInput, n_steps: int) -> list[SensorFrame]:
+        """Hold ``command`` over ``n_steps`` RK4 steps (one compiled loop between sensor
+        ticks); returns the frames of every tick on which a sensor sampled, in order.
+
+        Bit-identical to ``n_steps`` calls of :meth:`step` with the same command.
+        """
+        self._check_span(n_steps * self.step_ticks)
+        self._set_command(command.thrust_N, command.torque_B_Nm)
+        end = self.tick + n_steps * self.step_ticks
+        frames: list[SensorFrame] = []
+        while self.tick < end:
+            stop = min(self._next_sample_tick(), end)
+            self.integrator.propagate((stop - self.tick) // self.step_ticks, self.mass_table)
+            self.frame = self._sample()
+            if self.frame.imu or self.frame.star_tracker or self.frame.position:
+                frames.append(self.frame)
+        return frames
+
+    def _check_span(self, ticks: int) -> None:
+        t_end = (self.tick + ticks) / self.tick_rate_hz
         if t_end > self.env.ephemeris_span_s:
             raise RuntimeError(
                 f"t = {t_end:g} s is beyond the third-body table ({self.env.ephemeris_span_s:g} s)"
             )
-        self._fill_held(command.thrust_N, command.torque_B_Nm)
-        self.integrator.step()
-        self.frame = self._sample()
-        return self.frame
 
     def specific_force_B(self, out: Array | None = None) -> Array:
         """True non-gravitational acceleration in B [m/s^2]: thrust / mass (held thrust)."""
@@ -271,8 +278,7 @@ class TruthModel:
         cmd = ActuatorInput(
             thrust_N=thrust_N, torque_B_Nm=np.zeros(3) if torque_B_Nm is None else torque_B_Nm
         )
-        for _ in range(n_steps):
-            self.step(cmd)
+        self.advance(cmd, n_steps)
         return self.state()
 
 

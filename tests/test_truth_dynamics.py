@@ -12,7 +12,9 @@ from flightsw.attitude import dcm_from_quat, quat_from_axis_angle
 from flightsw.mission import load_scenario
 from flightsw.mission.geometry import pdi_state_I
 from flightsw.vehicle import MassModel
+from ground_sim.actuators import ActuatorInput
 from ground_sim.dynamics import equations as eq
+from ground_sim.dynamics.mass_table import MassPropertyTable
 from ground_sim.dynamics.model import EnvironmentModel
 from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
 from ground_sim.initial_conditions import approach_gate_I, pdi_initial_state, terminal_gate_I
@@ -124,7 +126,7 @@ def test_thrust_misalignment_of_0p4_deg_makes_about_22_Nm_at_full_throttle() -> 
     torques = {}
     for label, mass in (("empty", truth.dry_mass_kg + 1e-6), ("pdi", truth.state().mass_kg)):
         truth.y[13] = mass
-        truth._fill_held(3820.0, np.zeros(3))
+        truth._set_command(3820.0, np.zeros(3))
         held = truth.integrator.held
         dy = truth.integrator.derivative(0.0, truth.y)
         torque = dy[10:13] * held[eq.H_INERTIA : eq.H_INERTIA + 3]
@@ -150,14 +152,38 @@ def test_mass_error_makes_the_true_vehicle_heavier() -> None:
 def test_inertia_follows_the_propellant_of_the_mass_model() -> None:
     sc = _scenario()
     truth = TruthModel(sc)
-    truth._fill_held(3000.0, np.zeros(3))
+    truth._set_command(3000.0, np.zeros(3))
     h = truth.integrator.step_s
     m_mid = sc.vehicle.wet_mass_kg - 0.5 * h * 3000.0 / (9.80665 * 308.0)
     props = MassModel(sc.vehicle).properties(m_mid - sc.vehicle.dry_mass_kg)
     held = truth.integrator.held
-    assert held[eq.H_INERTIA] == pytest.approx(props.I_xx_kg_m2, rel=1e-14)
-    assert held[eq.H_INERTIA + 2] == pytest.approx(props.I_zz_kg_m2, rel=1e-14)
-    assert held[eq.H_ARM + 2] == pytest.approx(-props.h_cm_m, rel=1e-14)
+    assert held[eq.H_INERTIA] == pytest.approx(props.I_xx_kg_m2, rel=1e-10)
+    assert held[eq.H_INERTIA + 2] == pytest.approx(props.I_zz_kg_m2, rel=1e-10)
+    assert held[eq.H_ARM + 2] == pytest.approx(-props.h_cm_m, rel=1e-10)
+
+
+def test_mass_property_table_reproduces_the_mass_model() -> None:
+    model = MassModel(load_scenario().vehicle)
+    table = MassPropertyTable(model)
+    rng = np.random.default_rng(2)
+    for m_p in np.concatenate([rng.uniform(0.0, model.capacity_kg, 300), [0.0, 0.4, 1715.3]]):
+        p = model.properties(min(m_p, model.capacity_kg))
+        ref = np.array([p.h_cm_m, p.I_xx_kg_m2, p.I_yy_kg_m2, p.I_zz_kg_m2])
+        np.testing.assert_allclose(table.at(m_p), ref, rtol=1e-10)
+
+
+def test_advance_is_bit_identical_to_single_steps() -> None:
+    sc = _scenario(gravity_degree=8, third_bodies=("earth", "sun"), rotation=True)
+    a, b = TruthModel(sc), TruthModel(sc)
+    cmd = ActuatorInput(thrust_N=3100.0, torque_B_Nm=np.array([2.0, -1.0, 0.5]))
+    frames_b = b.advance(cmd, 47)
+    frames_a = [a.step(cmd) for _ in range(47)]
+    assert a.y.tobytes() == b.y.tobytes() and a.tick == b.tick == 47
+    sampled = [f for f in frames_a if f.imu or f.star_tracker or f.position]
+    assert [f.tick for f in sampled] == [f.tick for f in frames_b]
+    for fa, fb in zip(sampled, frames_b, strict=True):
+        if fa.imu is not None:
+            assert fa.imu.accel_B_m_s2.tobytes() == fb.imu.accel_B_m_s2.tobytes()
 
 
 def test_engine_lag_is_first_order() -> None:

@@ -153,3 +153,14 @@ def test_rates_that_do_not_divide_the_tick_are_config_errors() -> None:
     bad = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, integrator_divisor=2))
     with pytest.raises(ConfigError, match=r"truth\.integrator_divisor"):
         TruthModel(bad)
+
+
+def test_an_integrator_step_of_three_ticks_lands_on_every_sample() -> None:
+    sc = load_scenario()
+    sc = dataclasses.replace(
+        sc, truth=dataclasses.replace(sc.truth, gravity_degree=4, integrator_divisor=3)
+    )
+    truth = TruthModel(sc)
+    frames = truth.advance(ActuatorInput(thrust_N=2000.0), 10)
+    assert truth.tick == 30 and truth.t_s == 0.2
+    assert [f.tick for f in frames] == list(range(3, 31, 3))  # every IMU sample, 50 Hz

@@ -13,7 +13,8 @@ thrust about the centre of mass (applied at ``r_eng_B``: the engine on the botto
 eq. 3.32. Engine lag (optional): ``T' = (T_cmd - T) / tau``.
 
 Inputs that are held over an integrator step (the command, and the mass properties
-evaluated at the step's mid-point mass) travel in the ``held`` array (indices ``H_*``).
+evaluated at the step's mid-point mass) travel in the ``held`` array (indices ``H_*``);
+:func:`propagate` runs many steps of one command without returning to Python.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from ground_sim.dynamics.mass_table import lagrange4
 from ground_sim.environment.spherical_harmonics import sh_accel_kernel
 from ground_sim.environment.third_body import hermite_position, third_body_accel
 
@@ -307,3 +309,109 @@ def rk4_step(
         qn = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
         for i in range(6, 10):
             y[i] = y[i] / qn
+
+
+@numba.njit(cache=True, nogil=True)
+def hold_mass_properties(
+    h: float,
+    y: Array,
+    held: Array,
+    mass_values: Array,
+    mass_step_kg: float,
+    capacity_kg: float,
+    mp: Array,
+) -> None:
+    """Fill the held thrust state, inertia and engine arm for the next step of ``h`` s.
+
+    Without lag the thrust state is the held command (0 once the tank is empty); the mass
+    properties are those at the mid-point mass ``m - h/2 T / (g0 Isp)``.
+    """
+    dry = held[H_DRY_MASS]
+    T = held[H_THRUST_CMD]
+    mass = y[13]
+    if held[H_LAG] <= 0.0:
+        y[14] = T if mass > dry else 0.0
+        T_now = T
+    else:
+        T_now = y[14]
+    m_p = mass - 0.5 * h * T_now * held[H_INV_VE] - dry
+    if m_p < 0.0:
+        m_p = 0.0
+    elif m_p > capacity_kg:
+        m_p = capacity_kg
+    lagrange4(mass_values, mass_step_kg, m_p, mp)
+    held[H_ARM] = 0.0
+    held[H_ARM + 1] = 0.0
+    held[H_ARM + 2] = -mp[0]  # engine on the bottom plane, h_cm below the centre of mass
+    held[H_INERTIA] = mp[1]
+    held[H_INERTIA + 1] = mp[2]
+    held[H_INERTIA + 2] = mp[3]
+
+
+@numba.njit(cache=True, nogil=True)
+def propagate(
+    n_steps: int,
+    tick0: int,
+    tick_rate_hz: int,
+    step_ticks: int,
+    y: Array,
+    held: Array,
+    degree: int,
+    gm: float,
+    radius: float,
+    A: Array,
+    B: Array,
+    F: Array,
+    C: Array,
+    S: Array,
+    G0: Array,
+    work: Array,
+    tb_gm: Array,
+    tb_step: float,
+    tb_pos: Array,
+    tb_vel: Array,
+    mass_values: Array,
+    mass_step_kg: float,
+    capacity_kg: float,
+    scratch: Array,
+    normalize: bool,
+) -> int:
+    """``n_steps`` RK4 steps with the same held command; returns the final tick.
+
+    Time is integer: step ``i`` starts at ``(tick0 + i step_ticks) / tick_rate_hz``. Before
+    each step the mass properties are taken at the step's mid-point mass
+    ``m - h/2 T / (g0 Isp)`` from the table of :mod:`ground_sim.dynamics.mass_table`
+    (second order in h; the thrust is constant over the step), and the thrust state is set
+    to the held command when the engine has no lag.
+    """
+    mp = scratch[scratch.shape[0] - 4 :]
+    body = scratch[: scratch.shape[0] - 4]
+    h = step_ticks / tick_rate_hz
+    tick = tick0
+    for _ in range(n_steps):
+        t0 = tick / tick_rate_hz
+        hold_mass_properties(h, y, held, mass_values, mass_step_kg, capacity_kg, mp)
+        rk4_step(
+            t0,
+            h,
+            y,
+            held,
+            degree,
+            gm,
+            radius,
+            A,
+            B,
+            F,
+            C,
+            S,
+            G0,
+            work,
+            tb_gm,
+            tb_step,
+            tb_pos,
+            tb_vel,
+            body,
+            normalize,
+        )
+        tick += step_ticks
+    return tick
