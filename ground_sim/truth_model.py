@@ -189,6 +189,7 @@ class TruthModel:
         self.visual_nav = VisualNavigation(self.scenario.sensors, self.seed, self._ap_tick)
         self._fill_constant_held()
         self._set_command(0.0, np.zeros(3))
+        self.integrator.hold_mass_properties(self.mass_table)
         self.frame = self._sample()
         return self.frame
 
@@ -202,15 +203,14 @@ class TruthModel:
         held[eq.H_OMEGA_MOON] = self.env.omega_moon_rad_s
 
     def _set_command(self, thrust_cmd_N: float, torque_cmd_B_Nm: Array) -> None:
-        """Held command of the next steps (after the engine and RCS models) and the mass
-        properties for the first of them."""
+        """Held command of the next steps (after the engine and RCS models). The mass
+        properties are refreshed by the compiled loop before every step."""
         held = self.integrator.held
         held[eq.H_THRUST_CMD] = self.engine.limit(float(thrust_cmd_N))
         tq = self.rcs.apply(torque_cmd_B_Nm, self._torque)
         held[eq.H_TORQUE] = tq[0]
         held[eq.H_TORQUE + 1] = tq[1]
         held[eq.H_TORQUE + 2] = tq[2]
-        self.integrator.hold_mass_properties(self.mass_table)
 
     def _next_sample_tick(self) -> int:
         k = self.tick

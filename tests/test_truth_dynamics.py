@@ -127,6 +127,7 @@ def test_thrust_misalignment_of_0p4_deg_makes_about_22_Nm_at_full_throttle() -> 
     for label, mass in (("empty", truth.dry_mass_kg + 1e-6), ("pdi", truth.state().mass_kg)):
         truth.y[13] = mass
         truth._set_command(3820.0, np.zeros(3))
+        truth.integrator.hold_mass_properties(truth.mass_table)
         held = truth.integrator.held
         dy = truth.integrator.derivative(0.0, truth.y)
         torque = dy[10:13] * held[eq.H_INERTIA : eq.H_INERTIA + 3]
@@ -153,6 +154,7 @@ def test_inertia_follows_the_propellant_of_the_mass_model() -> None:
     sc = _scenario()
     truth = TruthModel(sc)
     truth._set_command(3000.0, np.zeros(3))
+    truth.integrator.hold_mass_properties(truth.mass_table)
     h = truth.integrator.step_s
     m_mid = sc.vehicle.wet_mass_kg - 0.5 * h * 3000.0 / (9.80665 * 308.0)
     props = MassModel(sc.vehicle).properties(m_mid - sc.vehicle.dry_mass_kg)
