@@ -132,3 +132,19 @@ def test_bad_truth_settings_name_their_key(table: str, key: str, value) -> None:
     data[table][key] = value
     with pytest.raises(ConfigError, match=rf"{table}\.{key}"):
         scenario_from_dict(data)
+
+
+def test_bench_truth_joins_an_existing_bench_command() -> None:
+    """Another package may own ``pinpoint bench`` already: ``truth`` is added beside it."""
+    import argparse
+
+    from ground_sim.cli import register
+
+    parser = argparse.ArgumentParser(prog="pinpoint")
+    sub = parser.add_subparsers(dest="command")
+    bench = sub.add_parser("bench")
+    bsub = bench.add_subparsers(dest="bench_command")
+    bsub.add_parser("guidance").set_defaults(func="guidance")
+    register(sub)
+    assert parser.parse_args(["bench", "guidance"]).func == "guidance"
+    assert parser.parse_args(["bench", "truth", "--duration", "1"]).duration == "1"
