@@ -224,3 +224,26 @@ def test_state_in_the_landing_site_frame() -> None:
     surface = sc.moon.rotation_rate_rad_s * 1747.4e3  # the co-rotating frame's speed there
     assert np.linalg.norm(v_L) == pytest.approx(np.linalg.norm(v_I) - surface, abs=0.01)
     assert v_L[1] == pytest.approx(np.linalg.norm(v_L) * math.cos(theta), rel=1e-9)
+
+
+def test_gravity_is_evaluated_in_the_rotating_body_fixed_frame() -> None:
+    """a_I(t) = R_CI(t)^T a_C(R_CI(t) r_I) with the sidereal rate (eqs. 3.11, 3.23-3.26)."""
+    from ground_sim.environment.moon_rotation import R_CI
+
+    sc = load_scenario()
+    grav = SphericalHarmonicGravity(load_gravity_field(30), 30, gm_m3_s2=sc.moon.gm_m3_s2)
+    omega = sc.moon.rotation_rate_rad_s
+    env = EnvironmentModel(grav, omega, None)
+    integ = Rk4Integrator(env, 150, 1)
+    integ.held[eq.H_INV_VE] = 0.0
+    y = np.zeros(15)
+    y[0:3] = [1.2e6, -0.9e6, 0.8e6]
+    y[9], y[13] = 1.0, 1000.0
+    for t in (0.0, 3600.0, 86400.0 * 5.0):
+        dy = integ.derivative(t, y)
+        R = R_CI(t, omega)
+        expected = R.T @ grav.accel_C(R @ y[0:3])
+        np.testing.assert_allclose(dy[3:6], expected, rtol=1e-14, atol=1e-16)
+    frozen = Rk4Integrator(EnvironmentModel(grav, 0.0, None), 150, 1)
+    frozen.held[eq.H_INV_VE] = 0.0
+    assert not np.allclose(frozen.derivative(86400.0 * 5.0, y)[3:6], dy[3:6], rtol=1e-6)

@@ -103,3 +103,33 @@ def test_epoch_time_scales() -> None:
 def test_bad_epochs(bad: str) -> None:
     with pytest.raises(ConfigError, match=r"truth\.epoch_utc"):
         parse_epoch_utc(bad)
+
+
+def _coast(env, y0: np.ndarray, seconds: int) -> np.ndarray:
+    from ground_sim.integrator import Rk4Integrator
+
+    integ = Rk4Integrator(env, tick_rate_hz=1, step_ticks=1)
+    integ.set_state(y0)
+    for _ in range(seconds):
+        integ.step()
+    return integ.y.copy()
+
+
+def test_third_bodies_move_a_712_s_coast_by_metres() -> None:
+    """3.5/ch. 6: ~1e-5 m/s^2 integrated over ~12 minutes is a deviation of metres
+    (Tables 6.3/6.4: 3-7 m at the approach gate for a 0 deg N, 0 deg E site)."""
+    from flightsw.mission import load_scenario
+    from flightsw.mission.geometry import pdi_state_I
+    from ground_sim.dynamics.model import EnvironmentModel
+    from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
+
+    sc = load_scenario()
+    r0, v0 = pdi_state_I(sc)
+    y0 = np.zeros(15)
+    y0[0:3], y0[3:6], y0[9], y0[13] = r0, v0, 1.0, 1000.0
+    grav = SphericalHarmonicGravity(load_gravity_field(0), 0, gm_m3_s2=sc.moon.gm_m3_s2)
+    table = ThirdBodyTable.build(parse_epoch_utc("2000-01-01T00:00:00"), 800.0)
+    plain = _coast(EnvironmentModel(grav, 0.0, None), y0, 712)
+    perturbed = _coast(EnvironmentModel(grav, 0.0, table), y0, 712)
+    dr = np.linalg.norm(perturbed[0:3] - plain[0:3])
+    assert 0.5 < dr < 30.0
