@@ -20,11 +20,11 @@ small numbers underflow gracefully to zero instead of producing NaN. The radial 
 ``dPbar_n0/dphi = sqrt(n(n+1)/2) Pbar_n1``, so no ``1/cos(phi)`` appears anywhere and the
 poles are regular.
 
-The kernel runs row by row (degree outer, order inner) so the inner loop over the order is
-independent from element to element and vectorises (SIMD); accumulators are per order, so
-the summation order over the degree is fixed and results are bit-reproducible. It is
-compiled with numba (numpy dispatch costs ~1 us per operation, i.e. ~1 ms per evaluation at
-degree 100, far from the SIL budget; see docs/truth_model.md for the measurements).
+The kernel runs column by column (order outer, degree inner) over coefficient arrays
+stored in that order, with scalar accumulators per column, so the summation order is fixed
+and results are bit-reproducible. It is compiled with numba (``fastmath`` limited to FMA
+contraction): the same recursion vectorised with numpy costs ~1.7 ms per evaluation at
+degree 100 against ~11 us compiled (docs/truth_model.md has the measurements).
 """
 
 from __future__ import annotations
