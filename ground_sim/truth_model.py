@@ -173,8 +173,11 @@ class TruthModel:
         """True dry mass [kg]."""
         return self.vehicle.dry_mass_kg
 
-    def reset(self) -> SensorFrame:
-        """Back to PDI at tick 0 with fresh sensor streams; returns the tick-0 frame."""
+    def reset(self, seed: int | None = None) -> SensorFrame:
+        """Back to PDI at tick 0 with fresh sensor streams (from ``seed`` if given, else the
+        model's seed); returns the tick-0 frame."""
+        if seed is not None:
+            self.seed = int(seed)
         ic = self._initial
         y = np.zeros(STATE_SIZE)
         y[R_I] = ic.r_I_m

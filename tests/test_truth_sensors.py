@@ -164,3 +164,18 @@ def test_an_integrator_step_of_three_ticks_lands_on_every_sample() -> None:
     frames = truth.advance(ActuatorInput(thrust_N=2000.0), 10)
     assert truth.tick == 30 and truth.t_s == 0.2
     assert [f.tick for f in frames] == list(range(3, 31, 3))  # every IMU sample, 50 Hz
+
+
+def test_reset_with_a_seed_replays_that_seed() -> None:
+    y7, f7 = _flight(7, steps=60)
+    sc = load_scenario()
+    sc = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, gravity_degree=20))
+    truth = TruthModel(sc, seed=1)
+    frames = [truth.reset(seed=7)]
+    cmd = ActuatorInput()
+    for k in range(60):
+        cmd.thrust_N = 2500.0 + 500.0 * np.sin(k / 40.0)
+        cmd.torque_B_Nm[:] = (np.sin(k / 7.0), np.cos(k / 11.0), 0.2)
+        frames.append(truth.step(cmd))
+    assert truth.y.tobytes() == y7.tobytes()
+    assert _flatten(frames).tobytes() == _flatten(f7).tobytes()
