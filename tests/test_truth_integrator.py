@@ -111,3 +111,27 @@ def test_rates_divide_the_tick(rate: float, ok: int) -> None:
 def test_rates_that_do_not_divide_the_tick_are_rejected(rate: float) -> None:
     with pytest.raises(ConfigError, match=r"^k: "):
         divisor(150, rate, "k")
+
+
+@pytest.mark.slow
+def test_full_712_s_flight_at_degree_140_is_finite_and_repeatable() -> None:
+    """The SIL configuration end to end (degree 140, Earth + Sun, rotation, 150 Hz)."""
+    import dataclasses
+
+    from ground_sim.actuators import ActuatorInput
+    from ground_sim.truth_model import TruthModel
+
+    sc = load_scenario()
+    sc = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, gravity_degree=140))
+    ends = []
+    for _ in range(2):
+        truth = TruthModel(sc)
+        cmd = ActuatorInput(thrust_N=2400.0, torque_B_Nm=np.array([0.2, -0.1, 0.05]))
+        for _ in range(712 * 150 // 15):
+            truth.advance(cmd, 15)
+        ends.append(truth.y.copy())
+        assert truth.t_s == 712.0
+    assert np.all(np.isfinite(ends[0])) and ends[0].tobytes() == ends[1].tobytes()
+    ve = sc.vehicle.engine.g0_m_s2 * sc.vehicle.engine.isp_s
+    # 106,800 additions of h m-dot: round-off ~1e-11 relative
+    assert ends[0][13] == pytest.approx(sc.vehicle.wet_mass_kg - 2400.0 * 712.0 / ve, rel=1e-9)
