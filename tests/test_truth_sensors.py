@@ -179,3 +179,11 @@ def test_reset_with_a_seed_replays_that_seed() -> None:
         frames.append(truth.step(cmd))
     assert truth.y.tobytes() == y7.tobytes()
     assert _flatten(frames).tobytes() == _flatten(f7).tobytes()
+
+
+def test_star_tracker_output_follows_the_true_hemisphere() -> None:
+    st = StarTracker(_sensors(), seed=2)
+    for angle in np.linspace(0.0, 4.0 * np.pi, 37):  # q4 changes sign twice
+        q = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), angle)
+        m = st.measure(0, 0.0, q).q_BI
+        assert float(m @ q) > 0.999999

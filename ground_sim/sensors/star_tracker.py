@@ -3,7 +3,8 @@
 ``q_meas = dq(theta) (x) q_BI`` (eq. 3.10: the true attitude, then the error rotation),
 ``theta_i ~ N(0, sigma_i^2)`` about x_B, y_B, z_B (Table 8.3: 0.001 deg on all axes; Table
 8.2's 4/4/34 arcsec 3-sigma is the alternative). The tracker boresight is taken along the
-body axes (no mounting rotation). The output is kept in the hemisphere ``q4 >= 0``.
+body axes (no mounting rotation). The small error rotation has ``dq4 ~ 1``, so the output
+stays in the hemisphere of the (continuous) true quaternion: no sign flips.
 """
 
 from __future__ import annotations
@@ -54,6 +55,4 @@ class StarTracker:
     def measure(self, tick: int, t_s: float, q_BI: Array) -> StarTrackerSample:
         theta = self.rng.standard_normal(3) * self.sigma_rad
         q = quat_multiply(small_rotation_quat(theta), q_BI)
-        if q[3] < 0.0:
-            q = -q
         return StarTrackerSample(tick=tick, t_s=t_s, q_BI=q)
