@@ -97,6 +97,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="RK4 steps per call: 1 = step() every tick (the SIL worst case), N = advance(N)",
     )
     t.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also time the compiled loop alone (one propagate call for the whole flight)",
+    )
+    t.add_argument(
         "--profile", action="store_true", help="also print a cProfile of the flight (slower)"
     )
     t.add_argument("--json", action="store_true", help="print one JSON object")
@@ -294,6 +299,13 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
     fly()
     run_s, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     flown = steps * truth.step_ticks / truth.tick_rate_hz
+    loop_us = None
+    if args.breakdown:
+        truth.reset()
+        truth._set_command(cmd.thrust_N, cmd.torque_B_Nm)
+        c0 = time.process_time()
+        truth.integrator.propagate(steps, truth.mass_table)
+        loop_us = 1e6 * (time.process_time() - c0) / max(steps, 1)
     profile_rows = []
     if args.profile:
         import cProfile
@@ -329,6 +341,9 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         "us_per_step": 1e6 * run_s / max(steps, 1),
         "real_time_factor": flown / run_s if run_s > 0 else math.inf,
     }
+    if loop_us is not None:
+        out["compiled_loop_cpu_us_per_step"] = loop_us
+        out["python_cpu_us_per_step"] = 1e6 * cpu_s / max(steps, 1) - loop_us
     if profile_rows:
         out["profile"] = profile_rows
     if args.json:
@@ -347,6 +362,11 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         f"  {run_s:.2f} s wall ({out['us_per_step']:.1f} us/step), "
         f"{out['real_time_factor']:.1f}x real time; {cpu_s:.2f} s CPU; build {build_s:.2f} s"
     )
+    if loop_us is not None:
+        print(
+            f"  CPU per step: compiled loop {loop_us:.1f} us, Python around it "
+            f"{out['python_cpu_us_per_step']:.1f} us"
+        )
     if profile_rows:
         print("profile of the same flight (cProfile self time, top 10):")
         for row in profile_rows:
