@@ -264,8 +264,9 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.scenario)
     if args.degree is not None:
+        n = _degree(args.degree)
         sc = dataclasses.replace(
-            sc, truth=dataclasses.replace(sc.truth, gravity_degree=_degree(args.degree))
+            sc, truth=dataclasses.replace(sc.truth, gravity_degree=n, gravity_degree_ap=None)
         )
     duration = _finite(args.duration, "--duration", 0.0, 1.0e4, "s")
     try:
@@ -329,6 +330,7 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         "gravity_us_per_eval": {str(k): v for k, v in us.items()},
         "flight_s": flown,
         "gravity_degree": sc.truth.gravity_degree,
+        "gravity_degree_ap": sc.truth.gravity_degree_ap or sc.truth.gravity_degree,
         "third_bodies": list(sc.truth.third_bodies),
         "rotation": sc.truth.rotation,
         "tick_rate_hz": truth.tick_rate_hz,
@@ -354,7 +356,8 @@ def cmd_bench_truth(args: argparse.Namespace) -> int:
         for k, v in us.items():
             print(f"  degree {k:>4}: {v:10.2f} us")
     print(
-        f"truth model: {flown:g} s of flight, degree {sc.truth.gravity_degree}, third bodies "
+        f"truth model: {flown:g} s of flight, degree {sc.truth.gravity_degree} "
+        f"(AP {out['gravity_degree_ap']}), third bodies "
         f"{','.join(sc.truth.third_bodies) or 'none'}, rotation {sc.truth.rotation}, "
         f"RK4 step {1e3 * out['rk4_step_s']:.3f} ms ({steps} steps)"
     )

@@ -57,6 +57,13 @@ class Rk4Integrator:
         self._scratch_mp = np.zeros(5 * STATE_SIZE + 6 + 4)
         self._dy = np.zeros(STATE_SIZE)
         self._args = env.kernel_args()
+        self.approach_phase = False
+
+    def use_approach_gravity(self, approach_phase: bool) -> None:
+        """Select the main-braking (False) or approach-phase (True) gravity field."""
+        if approach_phase != self.approach_phase:
+            self._args = self.env.kernel_args(approach_phase)
+            self.approach_phase = approach_phase
 
     @property
     def step_s(self) -> float:

@@ -77,13 +77,19 @@ def build_environment(sc: Scenario, *, span_s: float | None = None) -> Environme
             key="moon.reference_radius_m",
         )
     gravity = SphericalHarmonicGravity(field, cfg.gravity_degree, gm_m3_s2=sc.moon.gm_m3_s2)
+    gravity_ap = None
+    if cfg.gravity_degree_ap is not None and cfg.gravity_degree_ap != cfg.gravity_degree:
+        field_ap = load_gravity_field(cfg.gravity_degree_ap)
+        gravity_ap = SphericalHarmonicGravity(
+            field_ap, cfg.gravity_degree_ap, gm_m3_s2=sc.moon.gm_m3_s2
+        )
     omega = sc.moon.rotation_rate_rad_s if cfg.rotation else 0.0
     table = None
     if cfg.third_bodies:
         epoch = parse_epoch_utc(cfg.epoch_utc)
         span = sc.total_time_of_flight_s + EPHEMERIS_MARGIN_S if span_s is None else span_s
         table = ThirdBodyTable.build(epoch, span, tuple(cfg.third_bodies))
-    return EnvironmentModel(gravity, omega, table)
+    return EnvironmentModel(gravity, omega, table, gravity_ap)
 
 
 class TruthModel:
@@ -120,9 +126,11 @@ class TruthModel:
                     key="truth.integrator_divisor",
                 )
         ap_tick = sc.approach_gate.time_of_flight_s * self.tick_rate_hz
-        if abs(ap_tick - round(ap_tick)) > 1e-6:
+        if abs(ap_tick - round(ap_tick)) > 1e-6 or round(ap_tick) % self.step_ticks:
             raise ConfigError(
-                "the approach-gate time is not on the tick grid", key="truth.tick_rate_hz"
+                "the approach-gate time is not on the RK4 step grid; allowed: a tick rate and "
+                "integrator divisor that land on it",
+                key="truth.tick_rate_hz",
             )
         self.env = build_environment(sc) if environment is None else environment
         self.integrator = Rk4Integrator(self.env, self.tick_rate_hz, self.step_ticks)
@@ -187,6 +195,7 @@ class TruthModel:
         y[MASS] = ic.mass_kg
         y[THRUST] = 0.0
         self.integrator.set_state(y, 0)
+        self.integrator.use_approach_gravity(False)
         self.imu = Imu(self.scenario.sensors, self.seed)
         self.star_tracker = StarTracker(self.scenario.sensors, self.seed)
         self.visual_nav = VisualNavigation(self.scenario.sensors, self.seed, self._ap_tick)
@@ -215,14 +224,19 @@ class TruthModel:
         held[eq.H_TORQUE + 1] = tq[1]
         held[eq.H_TORQUE + 2] = tq[2]
 
-    def _next_sample_tick(self) -> int:
+    def _next_stop_tick(self) -> int:
+        """Next tick where a sensor samples or the approach phase starts."""
         k = self.tick
-        return min(k + d - k % d for d in (self.imu_div, self.st_div, self.pos_div))
+        nxt = min(k + d - k % d for d in (self.imu_div, self.st_div, self.pos_div))
+        if k < self._ap_tick < nxt:
+            nxt = self._ap_tick
+        return nxt
 
     def step(self, command: ActuatorInput) -> SensorFrame:
         """Hold ``command`` over one RK4 step, advance the tick, return the new sensor frame."""
         self._check_span(self.step_ticks)
         self._set_command(command.thrust_N, command.torque_B_Nm)
+        self.integrator.use_approach_gravity(self.tick >= self._ap_tick)
         self.integrator.propagate(1, self.mass_table)
         self.frame = self._sample()
         return self.frame
@@ -238,7 +252,8 @@ class TruthModel:
         end = self.tick + n_steps * self.step_ticks
         frames: list[SensorFrame] = []
         while self.tick < end:
-            stop = min(self._next_sample_tick(), end)
+            stop = min(self._next_stop_tick(), end)
+            self.integrator.use_approach_gravity(self.tick >= self._ap_tick)
             self.integrator.propagate((stop - self.tick) // self.step_ticks, self.mass_table)
             self.frame = self._sample()
             if self.frame.imu or self.frame.star_tracker or self.frame.position:

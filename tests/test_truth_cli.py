@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
@@ -108,10 +109,14 @@ def test_reference_scenario_has_the_truth_defaults() -> None:
     assert sc.truth.gravity_degree == 100 and sc.truth.tick_rate_hz == 150
     assert sc.truth.third_bodies == ("earth", "sun")
     assert sc.sensors.position_noise_mbp_m == 100.0 and sc.sensors.position_noise_ap_m == 0.4
+    assert sc.truth.gravity_degree_ap == 140  # ch. 6: 140 in the approach phase
     data = _reference()
     for table in ("truth", "sensors", "actuators"):
         del data[table]
-    assert scenario_from_dict(data) == sc  # the tables are optional, with the same defaults
+    bare = scenario_from_dict(data)  # the tables are optional
+    assert bare.truth.gravity_degree_ap is None  # default: the same degree throughout
+    assert bare.sensors == sc.sensors and bare.actuators == sc.actuators
+    assert dataclasses.replace(bare.truth, gravity_degree_ap=140) == sc.truth
 
 
 @pytest.mark.parametrize(

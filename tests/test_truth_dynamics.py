@@ -247,3 +247,34 @@ def test_gravity_is_evaluated_in_the_rotating_body_fixed_frame() -> None:
     frozen = Rk4Integrator(EnvironmentModel(grav, 0.0, None), 150, 1)
     frozen.held[eq.H_INV_VE] = 0.0
     assert not np.allclose(frozen.derivative(86400.0 * 5.0, y)[3:6], dy[3:6], rtol=1e-6)
+
+
+def test_gravity_degree_switches_at_the_approach_gate() -> None:
+    """ch. 6: degree 100 in the MBP and 140 in the AP; the switch is an exact tick."""
+    sc = load_scenario()
+    sc = dataclasses.replace(
+        sc,
+        truth=dataclasses.replace(sc.truth, gravity_degree=4, gravity_degree_ap=12),
+        approach_gate=dataclasses.replace(sc.approach_gate, time_of_flight_s=0.2),
+    )
+    truth = TruthModel(sc)
+    ap_tick = 30
+    assert truth.env.gravity.degree == 4 and truth.env.gravity_ap.degree == 12
+    cmd = ActuatorInput(thrust_N=3000.0)
+    truth.advance(cmd, ap_tick - 1)
+    assert not truth.integrator.approach_phase
+    truth.advance(cmd, 2)  # crosses the approach gate
+    assert truth.integrator.approach_phase and truth.tick == ap_tick + 1
+    # the same flight by single steps gives the same bits
+    other = TruthModel(sc)
+    for _ in range(ap_tick + 1):
+        other.step(cmd)
+    assert other.y.tobytes() == truth.y.tobytes()
+    # and differs from a flight that never switches
+    plain = TruthModel(
+        dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, gravity_degree_ap=None))
+    )
+    plain.advance(cmd, ap_tick + 1)
+    assert plain.y.tobytes() != truth.y.tobytes()
+    truth.reset()
+    assert not truth.integrator.approach_phase

@@ -227,7 +227,14 @@ class TruthConfig:
         lo=0,
         hi=1200,
         default=100,
-        doc="GRGM1200A degree and order (0 = point mass; ch. 6: 100 MBP, 140 AP)",
+        doc="GRGM1200A degree and order (0 = point mass; ch. 6: 100 in the MBP)",
+    )
+    gravity_degree_ap: int | None = spec(
+        "",
+        lo=0,
+        hi=1200,
+        default=None,
+        doc="degree from the approach gate on (ch. 6: 140); none = gravity_degree",
     )
     rotation: bool = spec(default=True, doc="the Moon rotates (I and C frames, 3.2/3.4)")
     third_bodies: tuple[str, ...] = spec(

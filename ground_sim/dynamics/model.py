@@ -19,7 +19,8 @@ class EnvironmentModel:
     """Gravity field (body-fixed frame C), Moon spin rate and third-body table.
 
     ``omega_moon_rad_s = 0`` freezes the Moon (C = I). ``third_bodies = None`` disables
-    eq. 3.30.
+    eq. 3.30. ``gravity_ap`` (optional) is the field used from the approach gate on (ch. 6:
+    degree 100 in the MBP, 140 in the AP).
     """
 
     def __init__(
@@ -27,8 +28,10 @@ class EnvironmentModel:
         gravity: SphericalHarmonicGravity,
         omega_moon_rad_s: float,
         third_bodies: ThirdBodyTable | None = None,
+        gravity_ap: SphericalHarmonicGravity | None = None,
     ) -> None:
         self.gravity = gravity
+        self.gravity_ap = gravity if gravity_ap is None else gravity_ap
         self.omega_moon_rad_s = float(omega_moon_rad_s)
         self.third_bodies = third_bodies
         if third_bodies is None or not third_bodies.bodies:
@@ -47,9 +50,10 @@ class EnvironmentModel:
         """Last time [s] the third-body table covers (inf without third bodies)."""
         return np.inf if self.third_bodies is None else self.third_bodies.span_s
 
-    def kernel_args(self) -> tuple:
-        """Arguments of the compiled kernels after ``held`` (degree ... tb_vel)."""
-        g = self.gravity
+    def kernel_args(self, approach_phase: bool = False) -> tuple:
+        """Arguments of the compiled kernels after ``held`` (degree ... tb_vel), with the
+        approach-phase field when ``approach_phase``."""
+        g = self.gravity_ap if approach_phase else self.gravity
         return (
             g.degree,
             g.gm_m3_s2,
