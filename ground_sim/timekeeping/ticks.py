@@ -13,14 +13,14 @@ from flightsw.errors import ConfigError
 
 def divisor(tick_rate_hz: int, rate_hz: float, key: str) -> int:
     """Ticks per period of ``rate_hz``; ConfigError unless it divides ``tick_rate_hz``."""
-    if not rate_hz > 0.0:
-        raise ConfigError(f"{rate_hz!r} must be > 0 Hz", key=key)
-    d = tick_rate_hz / rate_hz
+    d = tick_rate_hz / rate_hz if rate_hz > 0.0 else 0.0
     n = round(d)
-    if n < 1 or abs(d - n) > 1e-9 * n:
+    if not rate_hz > 0.0 or n < 1 or abs(d - n) > 1e-9 * n:
+        allowed = [tick_rate_hz // k for k in range(1, tick_rate_hz + 1) if tick_rate_hz % k == 0]
+        shown = ", ".join(f"{a:g}" for a in sorted(allowed, reverse=True)[:12])
         raise ConfigError(
             f"{rate_hz:g} Hz does not divide the tick rate {tick_rate_hz} Hz into an integer "
-            "number of ticks",
+            f"number of ticks; allowed: {tick_rate_hz} Hz / k for an integer k ({shown} Hz...)",
             key=key,
         )
     return int(n)
