@@ -36,9 +36,12 @@ def test_bench_gravity_eval(benchmark, degree: int) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("degree", [100, 140])
 def test_bench_truth_712_s(benchmark, degree: int) -> None:
-    """Degree-N gravity, Earth + Sun, rotation, 6-DOF attitude, sensors, 150 Hz RK4."""
+    """Degree-N gravity in both phases, Earth + Sun, rotation, 6-DOF attitude, sensors,
+    RK4 at the 150 Hz tick."""
     sc = load_scenario()
-    sc = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, gravity_degree=degree))
+    sc = dataclasses.replace(
+        sc, truth=dataclasses.replace(sc.truth, gravity_degree=degree, gravity_degree_ap=None)
+    )
     truth = TruthModel(sc)
     cmd = ActuatorInput(thrust_N=3000.0, torque_B_Nm=np.array([0.5, -0.3, 0.1]))
     steps = round(sc.total_time_of_flight_s * truth.tick_rate_hz / truth.step_ticks)
