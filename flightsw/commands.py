@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     show.add_argument("--json", action="store_true", help="print one JSON object")
     show.set_defaults(func=cmd_scenario_show)
 
-    from flightsw.guidance import cli as guidance_cli  # noqa: PLC0415
+    from flightsw.guidance import cli as guidance_cli
 
     guidance_cli.register(sub)
 

@@ -35,16 +35,16 @@ class StandaloneGuidanceConfig:
 
     tf: float = spec("s", lo=0.0, lo_open=True, hi=1.0e4, doc="time of flight t_f")
     dt: float = spec("s", lo=0.0, lo_open=True, hi=1.0e3, doc="node spacing; must divide tf")
-    g: Vec3 = spec("m/s^2", lo=-100.0, hi=100.0, doc="uniform gravity vector (eq. 4.2)")  # noqa: RUF009
+    g: Vec3 = spec("m/s^2", lo=-100.0, hi=100.0, doc="uniform gravity vector (eq. 4.2)")
     g0: float = spec("m/s^2", lo=0.0, lo_open=True, hi=100.0, doc="standard gravity (eq. 4.4)")
     isp: float = spec("s", lo=0.0, lo_open=True, hi=1.0e4, doc="specific impulse")
     m0: float = spec("kg", lo=0.0, lo_open=True, hi=1.0e7, doc="initial mass")
     thrust_min: float = spec("N", lo=0.0, lo_open=True, hi=1.0e8, doc="lower bound T_l")
     thrust_max: float = spec("N", lo=0.0, lo_open=True, hi=1.0e8, doc="upper bound T_h")
-    r0: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="initial position")  # noqa: RUF009
-    v0: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="initial velocity")  # noqa: RUF009
-    rf: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="final position (glide-slope apex)")  # noqa: RUF009
-    vf: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="final velocity")  # noqa: RUF009
+    r0: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="initial position")
+    v0: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="initial velocity")
+    rf: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="final position (glide-slope apex)")
+    vf: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="final velocity")
     glide_slope_deg: float | None = spec(
         "deg",
         lo=0.0,
@@ -108,7 +108,7 @@ class StandaloneGuidanceConfig:
 class StandaloneFile:
     """A standalone problem file: a single ``[guidance]`` table."""
 
-    guidance: StandaloneGuidanceConfig = spec()  # noqa: RUF009
+    guidance: StandaloneGuidanceConfig = spec()
 
 
 def is_standalone(data: dict) -> bool:

@@ -228,14 +228,21 @@ class PhaseGuidanceConfig:
     )
     max_passes: int = spec("", lo=1, hi=100, default=10, doc="iteration cap")
     pointing_start_deg: float = spec(
-        "deg", lo=0.0, lo_open=True, hi=180.0, default=90.0,
+        "deg",
+        lo=0.0,
+        lo_open=True,
+        hi=180.0,
+        default=90.0,
         doc="loose pointing margin of the first constrained pass (4.2.2)",
     )
     pointing_steps: int = spec(
         "", lo=1, hi=20, default=3, doc="passes from the loose to the final margin (4.2.2)"
     )
     taylor_order: int | None = spec(
-        "", lo=1, hi=12, default=None,
+        "",
+        lo=1,
+        hi=12,
+        default=None,
         doc="truncate eqs. 4.78/4.79 after dt^order (Table 4.6); none = exact expm",
     )
 
