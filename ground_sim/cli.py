@@ -4,6 +4,7 @@
 ``pinpoint gravity map``    radial gravity anomaly map (Fig. 6.6 style, Mollweide)
 ``pinpoint bench truth``    truth-model speed: us per gravity evaluation vs degree and the
                             time to propagate a flight (issue 4 benchmarks)
+``pinpoint fly``            software-in-the-loop landing (issue 6; :mod:`ground_sim.sil.cli`)
 """
 
 from __future__ import annotations
@@ -106,6 +107,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=cmd_bench_truth)
+
+    from ground_sim.sil.cli import add_fly_parser
+
+    add_fly_parser(sub)
 
 
 def _point(args: argparse.Namespace):

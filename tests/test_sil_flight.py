@@ -1,0 +1,155 @@
+"""SIL harness: bridges and tick bookkeeping, short closed-loop flights, determinism,
+FlightSoftware guidance wiring (issue 6). The full 712 s flights are ``slow``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flightsw.control.guidance_plan import PlanFrame
+from flightsw.errors import ConfigError
+from flightsw.flight_software import (
+    FlightSoftware,
+    FlightSoftwareConfig,
+    GuidancePhase,
+    InitialEstimate,
+    make_solver_backend,
+)
+from flightsw.interface import ActuatorCommand, CommandFlags, SensorValid
+from flightsw.mission import load_scenario
+from flightsw.mission.geometry import pdi_state_I
+from ground_sim.report import deterministic_part, summarize
+from ground_sim.sil import CommandBridge, PacketBridge, SilOptions, fly, scenario_with, tick_ratio
+from ground_sim.truth_model import TruthModel
+
+SC = load_scenario()
+FAST = scenario_with(SC, gravity_degree=2, third_bodies=False)
+
+
+def test_tick_ratio_accepts_multiples_and_names_the_key() -> None:
+    assert tick_ratio(150, 150) == 1
+    assert tick_ratio(300, 150) == 2
+    with pytest.raises(ConfigError, match=r"truth\.tick_rate_hz"):
+        tick_ratio(200, 150)
+
+
+def test_packet_bridge_holds_samples_and_stamps_ticks() -> None:
+    truth = TruthModel(FAST)
+    br = PacketBridge(1)
+    frame = truth.frame  # tick 0: every sensor samples
+    br.absorb(frame)
+    pkt = br.packet_at(0)
+    assert pkt.valid == SensorValid.IMU | SensorValid.STAR_TRACKER | SensorValid.VISUAL_NAV
+    np.testing.assert_array_equal(pkt.vnav_r_I_m, frame.position.r_I_m)
+    cmd = CommandBridge().input
+    frame = truth.step(cmd)  # tick 1: nothing samples, the bus holds tick-0 data
+    br.absorb(frame)
+    pkt = br.packet_at(1)
+    assert (pkt.tick, pkt.imu_tick, pkt.star_tick, pkt.vnav_tick) == (1, 0, 0, 0)
+    for _ in range(2):
+        frame = truth.step(cmd)
+    br.absorb(frame)
+    assert br.packet_at(3).imu_tick == 3 and br.packet.vnav_tick == 0
+    br2 = PacketBridge(2)
+    with pytest.raises(ConfigError):
+        br2.absorb(frame)  # an IMU sample at truth tick 3 falls between flight ticks
+
+
+def test_command_bridge_respects_engine_and_rcs_flags() -> None:
+    cmd = ActuatorCommand()
+    cmd.thrust_N = 2000.0
+    cmd.torque_B_Nm[:] = (1.0, 2.0, 3.0)
+    cb = CommandBridge()
+    u = cb.convert(cmd)
+    assert u.thrust_N == 0.0 and not u.torque_B_Nm.any()
+    cmd.flags = CommandFlags.ENGINE_ON | CommandFlags.RCS_ON
+    u = cb.convert(cmd)
+    assert u.thrust_N == 2000.0
+    np.testing.assert_array_equal(u.torque_B_Nm, (1.0, 2.0, 3.0))
+
+
+def test_flight_software_plans_mbp_and_nominal_ap() -> None:
+    fsw = FlightSoftware(FlightSoftwareConfig(SC, navigation="ideal"))
+    r0, v0 = pdi_state_I(SC)
+    st = fsw.reset(InitialEstimate(r0, v0, np.array([0.0, 0.0, 0.0, 1.0]), SC.vehicle.wet_mass_kg))
+    assert st.usable
+    plan, ap = fsw.loop.plan, fsw.loop.plan_ap
+    assert plan.valid and plan.frame == PlanFrame.I and plan.n_intervals == 132
+    assert plan.node_ticks == 750 and plan.end_tick == 99000 == fsw.ag_tick
+    np.testing.assert_allclose(plan.r_m[0], r0)
+    assert ap.valid and ap.frame == PlanFrame.L and ap.t0_tick == 99000 and ap.n_intervals == 52
+    np.testing.assert_allclose(ap.r_m[ap.n_intervals], SC.terminal_gate.r_L_m, atol=1e-6)
+    solves = fsw.guidance_solves()
+    assert [s["phase"] for s in solves] == ["mbp", "ap_nominal"]
+    assert all(s["status"] == "ok" and s["passes"] >= 2 and s["solve_time_s"] > 0 for s in solves)
+    assert 760.0 < solves[0]["propellant_kg"] < 770.0
+    # re-plan from an estimate displaced by 10 m: a new AP that starts there
+    r_ag, v_ag = fsw._site.state_I_from_L(
+        (*np.asarray(SC.approach_gate.r_L_m), 0.0, 10.0, 0.0),
+        np.asarray(SC.approach_gate.v_L_m_s),
+        660.0,
+    )
+    fsw.loop.ekf.r_I_m[:] = r_ag
+    fsw.loop.ekf.v_I_m_s[:] = v_ag
+    fsw.loop.mass_kg = float(np.exp(plan.z_ln_kg[plan.n_intervals]))  # planned AG mass
+    assert fsw._replan_ap(fsw.loop, 99000) == 0
+    np.testing.assert_allclose(
+        ap.r_m[0], (*np.asarray(SC.approach_gate.r_L_m), 0.0, 10.0, 0.0), atol=1e-6
+    )
+    assert fsw.guidance_log[2]["phase"] == GuidancePhase.AP and fsw.guidance_log[2]["used"] == 1
+
+
+def test_unknown_and_unbuilt_solvers_fail_clearly() -> None:
+    with pytest.raises(ConfigError, match="solver"):
+        make_solver_backend("gurobi")
+    try:
+        make_solver_backend("generated-qoco")
+    except ConfigError as exc:  # not built here: the message says how to get it
+        assert "codegen" in str(exc)
+    with pytest.raises(ConfigError, match="navigation"):
+        FlightSoftwareConfig(SC, navigation="gps")
+
+
+def _short(nav: str, seconds: float, seed: int = 3):
+    return fly(FAST, SilOptions(navigation=nav, seed=seed, stop_tick=round(seconds * 150)))
+
+
+def test_short_ideal_flight_tracks_the_plan() -> None:
+    rec = _short("ideal", 20.0)
+    c = rec.columns
+    assert rec.ticks == 3000 and len(c["t_s"]) == 200
+    err = np.hypot(c["r_L_x_m"] - c["ref_r_L_x_m"], c["r_L_y_m"] - c["ref_r_L_y_m"])
+    assert np.nanmax(np.abs(err)) < 2.0  # metres after 20 s of braking at 1.7 km/s
+    assert np.nanmax(c["att_err_deg"][10:]) < 0.5
+    assert (c["thrust_cmd_N"] > 3000).all()  # the MBP starts near full guidance thrust
+    assert abs(rec.columns["mass_true_kg"][-1] - rec.columns["mass_fsw_kg"][-1]) < 0.05
+
+
+def test_seeded_ekf_flights_are_bit_identical() -> None:
+    a = summarize(_short("ekf", 8.0, seed=7))
+    b = summarize(_short("ekf", 8.0, seed=7))
+    c = summarize(_short("ekf", 8.0, seed=8))
+    da, db = deterministic_part(a), deterministic_part(b)
+    assert da == db
+    ra, rb = _short("ekf", 4.0, seed=7), _short("ekf", 4.0, seed=7)
+    for k, v in ra.columns.items():
+        assert v.tobytes() == rb.columns[k].tobytes(), k
+    assert deterministic_part(c)["delta_v_m_s"] != da["delta_v_m_s"]
+
+
+@pytest.mark.slow
+def test_full_ideal_flight_meets_table_2_3_and_table_7_1() -> None:
+    """Thesis 7.2.2 / Table 7.1 reference row: ~0.12 m, ~3 mm/s at the TG."""
+    s = summarize(fly(SC, SilOptions(navigation="ideal")))
+    assert s["requirements_met"]
+    assert s["tg_position_error_norm_m"] < 0.3
+    assert s["tg_velocity_error_norm_m_s"] < 0.01
+    assert 800.0 < s["propellant_to_tg_kg"] < 830.0
+    assert next(g["status"] for g in s["guidance_solves"]) == "ok"
+
+
+@pytest.mark.slow
+def test_full_ekf_flight_meets_table_2_3() -> None:
+    s = summarize(fly(SC, SilOptions(navigation="ekf", seed=1)))
+    assert s["requirements_met"]
+    assert s["tg_position_error_norm_m"] < 0.6
