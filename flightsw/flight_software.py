@@ -522,12 +522,17 @@ class FlightSoftware:
                     "iterations": int(row["iterations"]),
                     "solve_time_s": float(row["solve_time_s"]),
                     "wall_time_s": float(row["wall_time_s"]),
-                    "cost_m_s": float(row["cost_m_s"]),
-                    "propellant_kg": float(row["propellant_kg"]),
+                    "cost_m_s": _finite_or_none(row["cost_m_s"]),
+                    "propellant_kg": _finite_or_none(row["propellant_kg"]),
                     "used": bool(row["used"]),
                 }
             )
         return out
+
+
+def _finite_or_none(x: float) -> float | None:
+    v = float(x)
+    return v if math.isfinite(v) else None
 
 
 def with_guidance_dt(sc: Scenario, mbp_dt_s: float | None, ap_dt_s: float | None) -> Scenario:

@@ -141,6 +141,11 @@ def summarize(rec) -> dict:
     out["requirement_checks"] = checks
     out["requirements_met"] = bool(td is not None and checks and all(checks.values()))
     out["touchdown"] = bool(rec.touchdown)
+    if rec.options.open_loop:
+        out["open_loop_thrust_clamped"] = bool(rec.options.clamp_open_loop_thrust)
+        out["open_loop_ticks_below_min_thrust"] = int(
+            rec.info.get("open_loop_ticks_below_min_thrust", 0)
+        )
     out["guidance_solves"] = rec.guidance_solves
     out["mode_ticks"] = rec.mode_ticks
     out["mode_flags"] = rec.mode_flags

@@ -76,7 +76,8 @@ def report_markdown(summary: dict, files: dict[str, str]) -> str:
     for g in s["guidance_solves"]:
         lines.append(
             f"| {g['phase']} | {g['status']} | {g['passes']} | {g['solve_time_s']:.3f} | "
-            f"{g['wall_time_s']:.3f} | {g['cost_m_s']:.2f} | {g['propellant_kg']:.2f} | "
+            f"{g['wall_time_s']:.3f} | {_f(g['cost_m_s'], '.2f')} | "
+            f"{_f(g['propellant_kg'], '.2f')} | "
             f"{'yes' if g['used'] else 'no'} |"
         )
     lines += ["", "## Files", ""]

@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 from flightsw.errors import ConfigError
 
@@ -70,6 +71,11 @@ def add_fly_parser(sub: argparse._SubParsersAction) -> None:
         "--duration", default=None, help="stop after this many flight seconds (quick looks, tests)"
     )
     f.add_argument("--out", default="runs/fly", help="output directory (default runs/fly)")
+    f.add_argument(
+        "--profile",
+        action="store_true",
+        help="run under cProfile; write profile.json and print the component shares",
+    )
     f.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     f.add_argument(
         "--json", action="store_true", help="print one JSON object on stdout (no progress bar)"
@@ -146,7 +152,7 @@ def _print_summary(s: dict) -> None:
         print(
             f"  guidance {g['phase']:<10} {g['status']:<14} {g['passes']} passes, solver "
             f"{g['solve_time_s']:.3f} s (wall {g['wall_time_s']:.3f} s), "
-            f"{g['propellant_kg']:.2f} kg{'' if g['used'] else ' (not flown)'}"
+            f"{g['propellant_kg'] or math.nan:.2f} kg{'' if g['used'] else ' (not flown)'}"
         )
     print(f"  wall time {s['wall_time_s']:.1f} s")
 
@@ -217,12 +223,23 @@ def cmd_fly(args: argparse.Namespace) -> int:
                 bar.update(min(s, bar.total) - last[0])
                 last[0] = min(s, bar.total)
 
+    prof = None
     try:
-        rec = fly(sc, opts, progress=progress)
+        if args.profile:
+            from ground_sim.sil.profile import profile_call
+
+            rec, prof = profile_call(fly, sc, opts, progress=progress)
+        else:
+            rec = fly(sc, opts, progress=progress)
     finally:
         if bar is not None:
             bar.close()
     summary = summarize(rec)
+    if prof is not None:
+        from ground_sim.report import write_json_atomic
+
+        write_json_atomic(Path(args.out) / "profile.json", prof)
+        summary["profile_components"] = {k: v["share"] for k, v in prof["components"].items()}
     mbp = next((g for g in rec.guidance_solves if g["phase"] == "mbp"), None)
     summary["output_dir"] = args.out
     write_report(rec, summary, args.out, plots=not args.no_plots)
@@ -230,6 +247,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2, allow_nan=False))
     else:
         _print_summary(summary)
+        if prof is not None:
+            print(f"  profile ({prof['profiled_s']:.1f} s of self time under cProfile):")
+            for k, v in prof["components"].items():
+                print(f"    {k:<12} {100 * v['share']:5.1f} %  {v['self_s']:6.2f} s")
         print(f"  wrote {args.out}/report.md, summary.json, timeseries.csv")
     if mbp is None or mbp["status"] not in ("ok", "ok_inaccurate"):
         print(

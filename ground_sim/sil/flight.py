@@ -41,6 +41,7 @@ from flightsw.errors import ConfigError
 from flightsw.flight_software import FlightSoftware, FlightSoftwareConfig, InitialEstimate
 from flightsw.mission.geometry import pdi_state_I, site_frame
 from flightsw.mission.scenario import Scenario
+from ground_sim.actuators import MainEngine
 from ground_sim.dynamics.state import MASS, OMEGA_B, Q_BI, R_I, THRUST, V_I
 from ground_sim.initial_conditions import InitialState, retrograde_attitude
 from ground_sim.sil.bridge import CommandBridge, PacketBridge, tick_ratio
@@ -58,7 +59,11 @@ class SilOptions:
     ``open_loop``: ch. 6 open-loop execution of the guidance controls;
     ``rotation_correction``: MBP aims at the moving AG (ch. 6); ``mbp_dt_s``/``ap_dt_s``:
     guidance node spacing override [s]; ``seed``: sensor noise seed (None: scenario's);
-    ``stop_tick``: end the flight early at this truth tick (tests)."""
+    ``stop_tick``: end the flight early at this truth tick (tests);
+    ``clamp_open_loop_thrust``: in open loop, pass the planned thrust through the real
+    engine's throttle limits (default off: ch. 6 executes the controls exactly as planned;
+    the convexified lower thrust bound of eq. 4.19 lets a plan ask for up to ~0.1 % less
+    than 416.5 N on its minimum-thrust arcs, which the engine model would clip)."""
 
     navigation: str = "ekf"
     solver: str = "ecos"
@@ -68,6 +73,7 @@ class SilOptions:
     ap_dt_s: float | None = None
     seed: int | None = None
     stop_tick: int | None = None
+    clamp_open_loop_thrust: bool = False
 
 
 @dataclass
@@ -273,6 +279,12 @@ def fly(
         ),
     )
     fsw.reset(InitialEstimate(r0, v0, q0, m0))
+    t_min_N = float(sc.vehicle.engine.thrust_min_N)
+    if options.open_loop and not options.clamp_open_loop_thrust:
+        # execute the plan as planned (ch. 6): widen only the lower throttle limit
+        wide = dataclasses.replace(sc.vehicle.engine, thrust_min_N=0.5 * t_min_N)
+        truth.engine = MainEngine(wide, sc.actuators)
+    below_min = 0
     build_s = time.perf_counter() - wall0
 
     site = site_frame(sc, rotation=sc.truth.rotation)
@@ -335,6 +347,8 @@ def fly(
                 open_plan = plan_ap
                 thrust, q_cmd = _open_loop_command(fsw, open_plan, k, y, roll_ref, q_att, site)
                 q_att[:] = q_cmd
+            if 0.0 < thrust < t_min_N:
+                below_min += 1
             y[Q_BI] = q_att  # perfect attitude (ch. 6)
             y[OMEGA_B] = 0.0
             cmds.input.thrust_N = thrust
@@ -428,7 +442,11 @@ def fly(
         touchdown=touchdown,
         cycle_slips=int(loop.scheduler.cycle_slips),
         worst_step_time_s=float(loop.scheduler.worst_step_time_s),
-        info={"final_mass_kg": float(y[MASS]), "final_tick": truth.tick},
+        info={
+            "final_mass_kg": float(y[MASS]),
+            "final_tick": truth.tick,
+            "open_loop_ticks_below_min_thrust": below_min,
+        },
     )
 
 
