@@ -153,3 +153,17 @@ def test_full_ekf_flight_meets_table_2_3() -> None:
     s = summarize(fly(SC, SilOptions(navigation="ekf", seed=1)))
     assert s["requirements_met"]
     assert s["tg_position_error_norm_m"] < 0.6
+
+
+def test_open_loop_follows_the_plan_and_unclamps_the_minimum_thrust() -> None:
+    """Ch. 6 open loop: planned controls, perfect attitude; after 60 s (incl. part of the
+    minimum-thrust arc) the truth is within centimetres of the plan."""
+    sc = scenario_with(SC, gravity_degree=0, third_bodies=False, rotation=False)
+    rec = fly(sc, SilOptions(open_loop=True, stop_tick=60 * 150))
+    c = rec.columns
+    dev = np.sqrt(sum((c[f"r_L_{a}_m"] - c[f"ref_r_L_{a}_m"]) ** 2 for a in "xyz"))
+    assert np.nanmax(dev) < 0.2
+    assert np.nanmax(c["att_err_deg"]) < 1e-6  # perfect attitude
+    assert not np.any(c["torque_x_Nm"])  # no attitude control
+    s = summarize(rec)
+    assert s["open_loop_ticks_below_min_thrust"] > 0 and not s["open_loop_thrust_clamped"]
