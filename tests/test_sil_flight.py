@@ -85,7 +85,7 @@ def test_flight_software_plans_mbp_and_nominal_ap() -> None:
     assert 760.0 < solves[0]["propellant_kg"] < 770.0
     # re-plan from an estimate displaced by 10 m: a new AP that starts there
     r_ag, v_ag = fsw._site.state_I_from_L(
-        (*np.asarray(SC.approach_gate.r_L_m), 0.0, 10.0, 0.0),
+        np.add(SC.approach_gate.r_L_m, (0.0, 10.0, 0.0)),
         np.asarray(SC.approach_gate.v_L_m_s),
         660.0,
     )
@@ -94,7 +94,7 @@ def test_flight_software_plans_mbp_and_nominal_ap() -> None:
     fsw.loop.mass_kg = float(np.exp(plan.z_ln_kg[plan.n_intervals]))  # planned AG mass
     assert fsw._replan_ap(fsw.loop, 99000) == 0
     np.testing.assert_allclose(
-        ap.r_m[0], (*np.asarray(SC.approach_gate.r_L_m), 0.0, 10.0, 0.0), atol=1e-6
+        ap.r_m[0], np.add(SC.approach_gate.r_L_m, (0.0, 10.0, 0.0)), atol=1e-6
     )
     assert fsw.guidance_log[2]["phase"] == GuidancePhase.AP and fsw.guidance_log[2]["used"] == 1
 
