@@ -155,6 +155,15 @@ def make_plots(
                 ax.plot(t[m], s3[m], "k", lw=0.8, label="3 sigma")
                 ax.plot(t[m], -s3[m], "k", lw=0.8)
                 ax.set_ylabel(f"{lab}_L error [m]")
+        # the AP panels: scale to the converged envelope (the AG switch starts from the
+        # MBP covariance, tens of metres, for a second)
+        late = t >= ag_t + 2.0
+        if late.any():
+            for i, lab in enumerate(("x", "y", "z")):
+                lim = 1.5 * float(np.nanmax(3.0 * c[f"sigma_{lab}_m"][late]))
+                lim = max(lim, 1.2 * float(np.nanmax(np.abs(c[f"est_err_{lab}_m"][late]))))
+                if np.isfinite(lim) and lim > 0:
+                    axs[i, 1].set_ylim(-lim, lim)
         axs[0, 0].set_title("main braking phase", fontsize=9)
         axs[0, 1].set_title("approach phase and descent", fontsize=9)
         axs[0, 0].legend(fontsize=7)

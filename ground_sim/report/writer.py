@@ -106,8 +106,9 @@ def write_report(record, summary: dict, out_dir: str | Path, *, plots: bool = Tr
     files: dict[str, str] = {}
     if plots and len(record.columns["t_s"]) > 1:
         title = (
-            f"{summary['scenario']}: {summary['navigation']} navigation, "
-            f"degree {summary['gravity_degree']}"
+            f"{summary['scenario']}: {summary['navigation']} navigation, gravity degree "
+            f"{summary['gravity_degree']}/{summary['gravity_degree_ap']}, rotation "
+            f"{summary['rotation']}, third bodies {','.join(summary['third_bodies']) or 'none'}"
         )
         files = make_plots(
             record.columns,
