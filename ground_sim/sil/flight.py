@@ -11,7 +11,8 @@ flight software (navigation, guidance, control) exchange one
     truth      <- one RK4 step [k, k+1) with cmd(k) held     (CommandBridge)
 
 Closed loop (default) or open loop (``open_loop=True``, thesis ch. 6): the guidance
-controls ``tau_k`` are executed as planned, thrust ``m(t) |tau_k|`` along ``tau_k`` with the
+controls ``tau_k`` are executed as planned, thrust ``m(t) |tau_k|`` (mid-tick mass) along
+``tau_k`` with the
 attitude set perfectly each tick (no tracker, no attitude dynamics); the AP is re-planned
 at the AG from the true state. Open loop stops at the TG.
 
@@ -463,7 +464,12 @@ def _open_loop_command(fsw, plan, k, y, roll_ref, q_prev, site) -> tuple[float, 
     a = float(np.linalg.norm(tau_I))
     if a <= 0.0:
         return 0.0, q_prev.copy()
-    return float(y[MASS]) * a, _attitude_along(tau_I, roll_ref, q_prev)
+    # thrust held over the tick while the mass drops: T = |tau| m_mid makes the tick's mean
+    # acceleration |tau| (with m_mid = m - 0.5 alpha T h: T = |tau| m / (1 + alpha |tau| h / 2));
+    # T = |tau| m would bias every tick by +alpha T h / (2 m) (~1.4 m downrange at the AG)
+    h = 1.0 / fsw.tick_rate_hz
+    thrust = a * float(y[MASS]) / (1.0 + 0.5 * fsw.loop.engine.alpha_s_m * a * h)
+    return thrust, _attitude_along(tau_I, roll_ref, q_prev)
 
 
 def _record(row, ix, k, rate, truth, fsw, site, r_ref, v_ref, cmd, u, q_cmd, open_loop, plan):
