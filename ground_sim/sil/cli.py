@@ -60,6 +60,11 @@ def add_fly_parser(sub: argparse._SubParsersAction) -> None:
         "(stops at the TG)",
     )
     f.add_argument(
+        "--clamp-thrust",
+        action="store_true",
+        help="open loop: clip the planned thrust to the engine's 416.5..3820 N",
+    )
+    f.add_argument(
         "--rotation-correction",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -195,6 +200,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         solver=args.solver,
         open_loop=args.open_loop,
         rotation_correction=args.rotation_correction,
+        clamp_open_loop_thrust=args.clamp_thrust,
         stop_tick=None if duration is None else round(duration * 150),
     )
     bar = None
