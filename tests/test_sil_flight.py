@@ -167,3 +167,18 @@ def test_open_loop_follows_the_plan_and_unclamps_the_minimum_thrust() -> None:
     assert not np.any(c["torque_x_Nm"])  # no attitude control
     s = summarize(rec)
     assert s["open_loop_ticks_below_min_thrust"] > 0 and not s["open_loop_thrust_clamped"]
+
+
+def test_truth_at_twice_the_flight_tick_rate() -> None:
+    """300 Hz truth under the 150 Hz flight software: two RK4 steps per flight tick, the
+    sensor samples stamped with flight ticks; flies like the 150 Hz truth."""
+    import dataclasses
+
+    sc2 = dataclasses.replace(FAST, truth=dataclasses.replace(FAST.truth, tick_rate_hz=300))
+    opts = SilOptions(navigation="ideal", stop_tick=5 * 150)
+    a, b = fly(sc2, opts), fly(FAST, opts)
+    assert a.ticks == b.ticks == 750 and a.info["final_tick"] == 1500
+    ra = np.array([a.columns[f"r_L_{x}_m"][-1] for x in "xyz"])
+    rb = np.array([b.columns[f"r_L_{x}_m"][-1] for x in "xyz"])
+    assert np.linalg.norm(ra - rb) < 0.05
+    assert abs(a.delta_v_m_s - b.delta_v_m_s) < 1e-3

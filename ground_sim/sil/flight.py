@@ -253,15 +253,9 @@ def fly(
     )
     fsw = FlightSoftware(cfg)
     p = tick_ratio(int(sc.truth.tick_rate_hz), fsw.tick_rate_hz)
-    if p != 1 and sc.truth.integrator_divisor != 1:
-        raise ConfigError(
-            "with different truth and flight tick rates the truth must take one RK4 step per "
-            "truth tick; allowed integrator_divisor = 1",
-            key="truth.integrator_divisor",
-        )
     if sc.truth.integrator_divisor != 1:
         raise ConfigError(
-            "the SIL steps the truth once per flight tick; allowed integrator_divisor = 1",
+            "the SIL steps the truth one RK4 step per truth tick; allowed integrator_divisor = 1",
             key="truth.integrator_divisor",
         )
     r0, v0 = pdi_state_I(sc)
@@ -389,7 +383,7 @@ def fly(
                 open_plan,
             )
         # truth: one flight tick = p truth ticks
-        for _ in range(p):
+        for j in range(p):
             mass = float(y[MASS])
             if u.thrust_N > 0.0 and mass > 0.0:
                 dv += u.thrust_N / mass * inv_rate
@@ -397,7 +391,7 @@ def fly(
                 abs(u.torque_B_Nm[0]) + abs(u.torque_B_Nm[1]) + abs(u.torque_B_Nm[2])
             ) * inv_rate
             frame = truth.step(u)
-            if p > 1 and _ < p - 1:
+            if j < p - 1:  # samples of the truth ticks inside one flight tick
                 bridge.absorb(frame)
         k += 1
         if progress is not None and k % rate == 0:
