@@ -306,6 +306,7 @@ class FlightSoftware:
         self.results: dict[int, IterationResult] = {}  # ground read-out of the last solves
         self.initial_attitude_cmd = np.array([0.0, 0.0, 0.0, 1.0])
         self._planned_for: tuple | None = None
+        self._plan_rows = 0
         if config.replan_ap:
             self.loop.replanner = self._replan_ap
 
@@ -466,8 +467,13 @@ class FlightSoftware:
                 )
                 lp.thrust.step(lp.plan.accel_m_s2[0], estimate.mass_kg)
                 self.initial_attitude_cmd[:] = lp.thrust.q_BI_cmd
+            self._plan_rows = self.guidance_count
         else:  # same PDI estimate: a previous flight may have replaced the plans
             self._restore_plans(tick)
+            self.guidance_count = self._plan_rows  # forget that flight's AG re-plan rows
+            for k in range(self._plan_rows):
+                if self.guidance_log[k]["phase"] == GuidancePhase.AP_NOMINAL:
+                    self.guidance_log[k]["used"] = 0
         self.loop.reset(
             estimate.r_I_m, estimate.v_I_m_s, estimate.q_BI, estimate.mass_kg, tick=tick
         )

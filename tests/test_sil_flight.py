@@ -97,6 +97,12 @@ def test_flight_software_plans_mbp_and_nominal_ap() -> None:
         ap.r_m[0], np.add(SC.approach_gate.r_L_m, (0.0, 10.0, 0.0)), atol=1e-6
     )
     assert fsw.guidance_log[2]["phase"] == GuidancePhase.AP and fsw.guidance_log[2]["used"] == 1
+    # a new flight from the same PDI estimate re-uses the plans, restored, and a fresh log
+    q = np.array([0.0, 0.0, 0.0, 1.0])
+    fsw.reset(InitialEstimate(r0, v0, q, SC.vehicle.wet_mass_kg))
+    assert [s["phase"] for s in fsw.guidance_solves()] == ["mbp", "ap_nominal"]
+    assert fsw.loop.plan_ap.valid
+    np.testing.assert_allclose(fsw.loop.plan_ap.r_m[0], SC.approach_gate.r_L_m, atol=1e-6)
 
 
 def test_unknown_and_unbuilt_solvers_fail_clearly() -> None:
