@@ -185,14 +185,24 @@ def cmd_gravity_map(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    from pathlib import Path
+
     import matplotlib.pyplot as plt
+    from tqdm import tqdm
 
     from flightsw.mission.scenario import load_scenario
     from ground_sim.environment import SphericalHarmonicGravity, load_gravity_field
+    from ground_sim.report.atomic import save_figure_atomic
 
     degree = _degree(args.degree)
     alt = _finite(args.alt, "--alt", -2.0e4, 1.0e7, "m")
     res = _finite(args.resolution, "--resolution", 0.1, 10.0, "deg")
+    out_path = Path(args.out)
+    parent = out_path.parent
+    if parent.exists() and not parent.is_dir():
+        raise ConfigError(f"{str(parent)!r} is a file, not a directory", key="--out")
+    if out_path.is_dir():
+        raise ConfigError("is a directory; give a file name such as map.png", key="--out")
     sc = load_scenario(args.scenario)
     field = load_gravity_field(degree)
     grav = SphericalHarmonicGravity(field, degree, gm_m3_s2=sc.moon.gm_m3_s2)
@@ -204,7 +214,10 @@ def cmd_gravity_map(args: argparse.Namespace) -> int:
     r = np.zeros(3)
     g_pm = grav.gm_m3_s2 / radius**2
     t0 = time.perf_counter()
-    for i, lat in enumerate(np.radians(lats)):
+    rows = tqdm(
+        enumerate(np.radians(lats)), total=lats.size, desc="gravity map", unit="lat", leave=False
+    )
+    for i, lat in rows:
         cl, sl = math.cos(lat), math.sin(lat)
         for j, lon in enumerate(np.radians(lons)):
             r[0] = radius * cl * math.cos(lon)
@@ -229,7 +242,7 @@ def cmd_gravity_map(args: argparse.Namespace) -> int:
     )
     cb = fig.colorbar(mesh, ax=ax, orientation="horizontal", fraction=0.05, pad=0.06)
     cb.set_label("radial anomaly [mGal]")
-    fig.savefig(args.out, dpi=120, bbox_inches="tight")
+    save_figure_atomic(fig, out_path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     print(
         f"wrote {args.out}: {lats.size} x {lons.size} points in {elapsed:.2f} s, "

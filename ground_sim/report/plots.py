@@ -47,8 +47,15 @@ def make_plots(
     tg_t: float,
     title: str,
     ekf: bool,
+    site_radius_m: float,
 ) -> dict[str, str]:
-    """Write the figures into ``out_dir``; returns ``{key: file name}``."""
+    """Write the figures into ``out_dir``; returns ``{key: file name}``.
+
+    ``site_radius_m`` is the distance of the landing site from the Moon's centre; the
+    altitude/downrange figure uses it to show altitude above the sphere through the site
+    and surface-arc downrange, not the tangent-plane coordinates of L (which drop ~100 km
+    below "ground" at PDI from curvature alone).
+    """
     plt = _plt()
     out = Path(out_dir)
     files: dict[str, str] = {}
@@ -75,12 +82,23 @@ def make_plots(
     ax.legend(fontsize=8)
     save(fig, "trajectory_3d", "trajectory_3d.png")
 
-    # altitude vs downrange (whole flight and the approach phase)
+    # altitude vs downrange (whole flight and the approach phase). In L the Moon's centre
+    # is at (0, 0, -R_site): altitude = |r_L + R e_z| - R, downrange = R * central angle,
+    # negative before the site along its east (y_L) axis for the reference approach.
+    def alt_downrange(rr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rc = rr + np.array([0.0, 0.0, site_radius_m])
+        horiz = np.hypot(rc[:, 0], rc[:, 1])
+        alt = np.linalg.norm(rc, axis=1) - site_radius_m
+        arc = site_radius_m * np.arctan2(horiz, rc[:, 2]) * np.sign(rr[:, 1])
+        return alt, arc
+
+    alt, arc = alt_downrange(r)
+    alt_ref, arc_ref = alt_downrange(ref)
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    axs[0].plot(r[:, 1] / 1e3, r[:, 2] / 1e3, label="true")
-    axs[0].plot(ref[:, 1] / 1e3, ref[:, 2] / 1e3, ls="--", label="plan")
-    axs[0].set_xlabel("downrange y_L [km]")
-    axs[0].set_ylabel("altitude z_L [km]")
+    axs[0].plot(arc / 1e3, alt / 1e3, label="true")
+    axs[0].plot(arc_ref / 1e3, alt_ref / 1e3, ls="--", label="plan")
+    axs[0].set_xlabel("surface downrange to the site [km]")
+    axs[0].set_ylabel("altitude above the site sphere [km]")
     axs[0].legend(fontsize=8)
     ap = t >= ag_t - 1e-9
     axs[1].plot(r[ap, 1], r[ap, 2], label="true")

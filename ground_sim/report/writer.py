@@ -117,6 +117,8 @@ def write_report(record, summary: dict, out_dir: str | Path, *, plots: bool = Tr
             tg_t=record.tg_tick / record.tick_rate_hz,
             title=title,
             ekf=summary["navigation"] == "ekf",
+            site_radius_m=record.scenario.moon.surface_radius_m
+            + record.scenario.landing_site.altitude_m,
         )
     paths.update({k: str(out / v) for k, v in files.items()})
     paths["report"] = str(write_text_atomic(out / "report.md", report_markdown(summary, files)))
