@@ -338,3 +338,19 @@ def test_spd_inverse_matches_numpy(m, seed) -> None:
     np.testing.assert_allclose(out @ S, np.eye(m), atol=1e-8)
     np.testing.assert_array_equal(out, out.T)
     assert not spd_inverse(-S, L, out)
+
+
+def test_point_mass_gravity_one_function_with_out() -> None:
+    """flightsw.environment: -mu r / |r|^3, the out= variant writes in place."""
+    from flightsw.environment import point_mass_gravity, point_mass_gravity_magnitude
+
+    mu = 4.9028e12
+    r = np.array([1.2e6, -1.0e6, 0.9e6])
+    out = np.zeros(3)
+    g = point_mass_gravity(r, mu, out=out)
+    assert g is out
+    np.testing.assert_allclose(out, -mu * r / np.linalg.norm(r) ** 3, rtol=1e-14)
+    np.testing.assert_allclose(point_mass_gravity(r, mu), out, rtol=0, atol=0)
+    assert point_mass_gravity_magnitude(float(np.linalg.norm(r)), mu) == pytest.approx(
+        float(np.linalg.norm(out)), rel=1e-14
+    )

@@ -42,6 +42,7 @@ from flightsw.control.lqr import TrackerDesign
 from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
 from flightsw.control.thrust_command import ThrustCommand
 from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
+from flightsw.environment import point_mass_gravity_magnitude
 from flightsw.interface import ActuatorCommand, CommandFlags, SensorPacket, TelemetryRing
 from flightsw.mission.geometry import site_frame
 from flightsw.mission.scenario import Scenario
@@ -108,7 +109,7 @@ class GncLoop:
         self._descent_margin_s = cfg.modes.descent_margin_s
         self._touchdown_alt = cfg.modes.touchdown_altitude_m
         r_site = sc.moon.surface_radius_m + sc.landing_site.altitude_m
-        self._hover_accel = sc.moon.gm_m3_s2 / r_site**2
+        self._hover_accel = point_mass_gravity_magnitude(r_site, sc.moon.gm_m3_s2)
         self._r_L = np.zeros(3)
         self._v_L = np.zeros(3)
         self.altitude_m = math.nan

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightsw.attitude.quaternion import quat_kinematics
+from flightsw.environment import point_mass_gravity
 from flightsw.mission.flightsw_config import NavigationConfig
 from flightsw.navigation.linalg import spd_inverse, symmetrize
 
@@ -135,6 +136,7 @@ class Ekf:
         self.FT = self.F.T
         self._FP = np.zeros((N_STATE, N_STATE))
         self._a_I = np.zeros(3)
+        self._g_I = np.zeros(3)  # point-mass gravity at the propagated position
         self._qdot = np.zeros(4)
         self._f_B = np.zeros(3)  # IMU sample in use (last good)
         self._w_B = np.zeros(3)
@@ -251,16 +253,14 @@ class Ekf:
         """Propagation function of eq. 8.15 (without re-normalisation) into ``out``."""
         h = self.h
         _rotate_T(x[6:10], f_B, self._a_I)  # R_IB f_B
-        x0, y0, z0 = float(x[0]), float(x[1]), float(x[2])
-        r2 = x0 * x0 + y0 * y0 + z0 * z0
-        g = -self.mu / (r2 * math.sqrt(r2))
+        g = point_mass_gravity(x, self.mu, out=self._g_I)  # eq. 8.2 (reads x[0:3])
         quat_kinematics(x[6:10], omega_B, out=self._qdot)
-        out[0] = x0 + h * float(x[3])
-        out[1] = y0 + h * float(x[4])
-        out[2] = z0 + h * float(x[5])
-        out[3] = float(x[3]) + h * (float(self._a_I[0]) + g * x0)
-        out[4] = float(x[4]) + h * (float(self._a_I[1]) + g * y0)
-        out[5] = float(x[5]) + h * (float(self._a_I[2]) + g * z0)
+        out[0] = float(x[0]) + h * float(x[3])
+        out[1] = float(x[1]) + h * float(x[4])
+        out[2] = float(x[2]) + h * float(x[5])
+        out[3] = float(x[3]) + h * (float(self._a_I[0]) + float(g[0]))
+        out[4] = float(x[4]) + h * (float(self._a_I[1]) + float(g[1]))
+        out[5] = float(x[5]) + h * (float(self._a_I[2]) + float(g[2]))
         for i in range(4):
             out[6 + i] = float(x[6 + i]) + h * float(self._qdot[i])
         return out
