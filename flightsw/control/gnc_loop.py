@@ -23,7 +23,10 @@ this order:
 The mode transitions are checked on tracker ticks, before the tracker runs.
 
 The on-board mass is book-kept from the commanded thrust, ``dm = -T / (g0 Isp)`` per tick
-(eq. 4.4), with the tick period (integer clock, no accumulated time).
+(eq. 4.4), with the tick period (integer clock, no accumulated time): the command of a
+tick for that tick, the previous (held) command for every tick the driver skipped. A
+repeated or older packet tick changes nothing. After skipped ticks the EKF propagates over
+the elapsed periods (``Ekf.propagate(n_steps=k)``, ``PROPAGATION_GAP``).
 """
 
 from __future__ import annotations
@@ -76,6 +79,8 @@ class GncLoop:
         self.scheduler = Scheduler.from_config(cfg)
         g = self.scheduler.groups
         self._bit_prop, self._bit_upd, self._bit_trk, self._bit_att = (x.bit for x in g)
+        self._prop_div, self._prop_offset = g[0].divisor, g[0].offset
+        self._prop_tick = -g[0].divisor  # tick of the last EKF propagation
         self.ekf = Ekf(
             cfg.navigation, sc.moon.gm_m3_s2, cfg.divisor("ekf_propagate") / cfg.tick_rate_hz
         )
@@ -117,6 +122,8 @@ class GncLoop:
         self.telemetry = TelemetryRing(cfg.telemetry_capacity)
         self._dm_per_newton_tick = self.engine.alpha_s_m / cfg.tick_rate_hz
         self.mass_kg = sc.vehicle.wet_mass_kg
+        self._mass_tick = -1  # last tick whose command was charged to the mass
+        self._thrust_in_force_N = 0.0  # thrust [N] of that command (held until the next)
         self._roll_ref = np.zeros(3)
         self._torque_on = False
 
@@ -135,6 +142,11 @@ class GncLoop:
         The roll reference defaults to the descent-plane normal ``unit(r0 x v0)``."""
         self.scheduler.reset(tick)
         self.ekf.reset(r_I_m, v_I_m_s, q_BI)
+        # the propagation tick before ``tick`` (the estimate is at ``tick``): the first
+        # propagation then covers one period h, as every later one without skipped ticks
+        self._prop_tick = tick - 1 - (tick - 1 - self._prop_offset) % self._prop_div
+        self._mass_tick = tick - 1  # mass charged up to (excluding) the tick after this
+        self._thrust_in_force_N = 0.0
         self.tracker.reset()
         if roll_ref_I is None:
             np.copyto(self._roll_ref, np.cross(r_I_m, v_I_m_s))
@@ -167,21 +179,35 @@ class GncLoop:
 
     # -- one tick ------------------------------------------------------------------------
     def step(self, pkt: SensorPacket) -> ActuatorCommand:
-        """Run the groups due on ``pkt.tick``; returns the (preallocated) command."""
+        """Run the groups due on ``pkt.tick``; returns the (preallocated) command.
+
+        A repeated or older tick (the scheduler counts a slip) changes nothing: no group
+        runs, no mass is charged and the command in force is returned as it is. After
+        skipped ticks the EKF propagates over the elapsed periods and the mass is charged
+        for the elapsed ticks (module docstring)."""
         tick = pkt.tick
         sched = self.scheduler
+        fresh = tick >= sched.expected_tick
         mask = sched.begin(tick)
+        cmd = self.command
+        if not fresh:
+            sched.end()
+            return cmd
         ekf = self.ekf
         ekf.clear_flags()
         if mask & self._bit_prop:
             sched.group_begin(0)
-            ekf.propagate_packet(pkt)
+            k = (tick - self._prop_tick) // self._prop_div  # elapsed periods h
+            if k > 1 and isinstance(ekf, Ekf):
+                ekf.propagate_packet(pkt, k)
+            else:  # one period (or a navigation stand-in without sub-steps)
+                ekf.propagate_packet(pkt)
+            self._prop_tick = tick
             sched.group_end(0)
         if mask & self._bit_upd:
             sched.group_begin(1)
             ekf.update_packet(pkt)
             sched.group_end(1)
-        cmd = self.command
         if mask & self._bit_trk:
             sched.group_begin(2)
             self._modes(tick)
@@ -236,9 +262,15 @@ class GncLoop:
         cmd.throttle = self.thrust.throttle
         cmd.q_BI_cmd[:] = self.thrust.q_BI_cmd
         cmd.torque_B_Nm[:] = self.attitude.torque_B_Nm
-        # mass book-keeping: the commanded thrust acts for one tick (eq. 4.4)
-        m = self.mass_kg - T * self._dm_per_newton_tick
+        # mass book-keeping (eq. 4.4): the command of this tick acts for one tick; the
+        # previous one was held over the ticks the driver skipped since it was charged
+        skipped = tick - self._mass_tick - 1
+        if skipped < 0:
+            skipped = 0
+        m = self.mass_kg - (T + self._thrust_in_force_N * skipped) * self._dm_per_newton_tick
         self.mass_kg = m if m > self.dry_mass_kg else self.dry_mass_kg
+        self._mass_tick = tick
+        self._thrust_in_force_N = T
         sched.end()
         if mask & self._bit_trk:
             self._telemetry_row(tick)

@@ -49,6 +49,9 @@ from flightsw.navigation.linalg import spd_inverse, symmetrize
 Array = NDArray[np.float64]
 
 N_STATE = 10
+#: Longest gap [propagation periods] :meth:`Ekf.propagate` closes by sub-stepping
+#: (50 periods = 1 s at the default 50 Hz); bounds the work of one flight step.
+MAX_PROPAGATION_SUBSTEPS = 50
 _R = slice(0, 3)
 _V = slice(3, 6)
 _Q = slice(6, 10)
@@ -82,6 +85,7 @@ class NavFlags(enum.IntFlag):
     ATT_GATED = 1 << 12
     COV_NOT_SPD = 1 << 13  #: innovation covariance not positive definite: update skipped
     STATE_NONFINITE = 1 << 14  #: propagation produced a non-finite state: step undone
+    PROPAGATION_GAP = 1 << 15  #: more than one period h elapsed: propagated in sub-steps
 
 
 class _Block:
@@ -265,15 +269,39 @@ class Ekf:
             out[6 + i] = float(x[6 + i]) + h * float(self._qdot[i])
         return out
 
-    def propagate(self, f_B_m_s2: Array, omega_B_rad_s: Array, *, sample_ok: bool = True) -> None:
-        """One propagation step with an IMU sample (specific force in B [m/s^2], body rate
-        [rad/s]). ``sample_ok=False`` or a non-finite sample propagates with the last good
-        sample instead (``IMU_HELD``)."""
+    def propagate(
+        self,
+        f_B_m_s2: Array,
+        omega_B_rad_s: Array,
+        *,
+        sample_ok: bool = True,
+        n_steps: int = 1,
+    ) -> None:
+        """Propagate over ``n_steps`` periods ``h`` with an IMU sample (specific force in B
+        [m/s^2], body rate [rad/s]) held over them. ``sample_ok=False`` or a non-finite
+        sample propagates with the last good sample instead (``IMU_HELD``).
+
+        ``n_steps > 1`` (the driver skipped ticks) runs ``n_steps`` sub-steps of ``h``
+        (eqs. 8.2-8.4 each, with ``Q`` added per sub-step, so the covariance grows with
+        the elapsed time) and raises ``PROPAGATION_GAP``; at most
+        :data:`MAX_PROPAGATION_SUBSTEPS` are run (longer gaps leave the estimate behind by
+        the rest; the caller sees the flag). No allocation."""
         if sample_ok and _finite3(f_B_m_s2) and _finite3(omega_B_rad_s):
             self._f_B[:] = f_B_m_s2
             self._w_B[:] = omega_B_rad_s
         else:
             self._flag(NavFlags.IMU_HELD)
+        if n_steps > 1:
+            self._flag(NavFlags.PROPAGATION_GAP)
+        n = n_steps if n_steps <= MAX_PROPAGATION_SUBSTEPS else MAX_PROPAGATION_SUBSTEPS
+        for _ in range(n if n > 1 else 1):
+            if not self._propagate_once():
+                break  # non-finite: the step was undone, do not go on with it
+        self.p_diag[:] = self._Pd
+
+    def _propagate_once(self) -> bool:
+        """One step ``h`` with the IMU sample in use (eqs. 8.2-8.4, 8.15); False when it
+        produced a non-finite state (undone, ``STATE_NONFINITE``)."""
         self._x_prev[:] = self.x
         self._P_prev[:] = self.P
         self.jacobian_F(self._x_prev, self._f_B, self._w_B, self.F)
@@ -287,9 +315,9 @@ class Ekf:
             self.x[:] = self._x_prev
             self.P[:] = self._P_prev
             self._flag(NavFlags.STATE_NONFINITE)
-        else:
-            self._flag(NavFlags.PROPAGATED)
-        self.p_diag[:] = self._Pd
+            return False
+        self._flag(NavFlags.PROPAGATED)
+        return True
 
     # -- measurement update (eqs. 8.5-8.8, 8.22-8.26) -------------------------------------------
     def h_attitude(self, q_BI: Array, out: Array) -> Array:
@@ -379,16 +407,22 @@ class Ekf:
         )
 
     # -- packet front end -------------------------------------------------------------------
-    def propagate_packet(self, pkt: object) -> None:
-        """Propagate with the IMU sample of a :class:`~flightsw.interface.SensorPacket`;
-        a missing, stale (not newer than the last one, or older than
-        ``max_measurement_age_ticks``) or non-finite sample is held (``IMU_HELD``)."""
+    def propagate_packet(self, pkt: object, n_steps: int = 1) -> None:
+        """Propagate with the IMU sample of a :class:`~flightsw.interface.SensorPacket`
+        over ``n_steps`` periods (the elapsed time, see :meth:`propagate`); a missing, stale
+        (not newer than the last one, or older than ``max_measurement_age_ticks``) or
+        non-finite sample is held (``IMU_HELD``)."""
         t = pkt.imu_tick  # type: ignore[attr-defined]
         age = self.cfg.max_measurement_age_ticks
         ok = _fresh(pkt.valid, 1, t, pkt.tick, self.last_imu_tick, age)  # type: ignore[attr-defined]
         if ok:
             self.last_imu_tick = t
-        self.propagate(pkt.imu_f_B_m_s2, pkt.imu_omega_B_rad_s, sample_ok=ok)  # type: ignore[attr-defined]
+        self.propagate(
+            pkt.imu_f_B_m_s2,  # type: ignore[attr-defined]
+            pkt.imu_omega_B_rad_s,  # type: ignore[attr-defined]
+            sample_ok=ok,
+            n_steps=n_steps,
+        )
 
     def update_packet(self, pkt: object) -> None:
         """Apply the position and star-tracker fixes of a packet (each checked on its own)."""
