@@ -11,6 +11,8 @@ from flightsw.control import (
     TrackerDesign,
     fill_descent_plan,
 )
+from flightsw.control.guidance_plan import NO_STATUS
+from flightsw.guidance.status import SolveStatus
 from flightsw.interface import CommandFlags
 from flightsw.mission import load_scenario
 from flightsw.mission.geometry import site_frame
@@ -123,3 +125,88 @@ def test_no_ap_plan_descends_vertically_from_the_estimate() -> None:
     assert loop.mode_flags & ModeFlags.NO_AP_PLAN
     assert loop.mode == FlightMode.DESCENT
     assert abs(loop.plan.r_m[0, 2] - 34.0) < 1.0  # from where the vehicle was at the AG
+
+
+def _ag_outcome(replanner, preload_ap=True, seconds=4.0):
+    loop, truth = _loop_near_the_site(preload_ap=preload_ap)
+    loop.replanner = replanner
+    _fly(loop, truth, seconds)  # through the AG at tick 450: must not raise
+    return loop
+
+
+def test_replanner_that_raises_is_caught_and_the_fallback_flown() -> None:
+    def bad_begin(lp, tick):  # GuidancePlan.begin raises ValueError before touching plan_ap
+        lp.plan_ap.begin(10**6, tick, 150, lp.plan_ap.frame)
+        return 0
+
+    loop = _ag_outcome(bad_begin)
+    assert loop.mode_flags & ModeFlags.REPLAN_FAILED
+    assert loop.mode_flags & ModeFlags.REPLAN_RAISED
+    assert not loop.mode_flags & ModeFlags.REPLAN_OK
+    assert loop.last_replan_status == NO_STATUS
+    assert loop.mode == FlightMode.AP  # the pre-loaded plan_ap (still flyable) is flown
+
+    def half_filled(lp, tick):  # raises after begin(): plan_ap left invalid
+        lp.plan_ap.begin(4, tick, 150, lp.plan_ap.frame)
+        raise RuntimeError("solver crashed")
+
+    loop = _ag_outcome(half_filled)
+    assert loop.mode_flags & ModeFlags.REPLAN_FAILED
+    assert loop.mode_flags & ModeFlags.REPLAN_RAISED
+    assert loop.mode_flags & ModeFlags.NO_AP_PLAN
+    assert loop.mode == FlightMode.DESCENT
+
+
+def test_plan_ap_with_bad_status_or_future_start_is_not_flown() -> None:
+    def commits_infeasible(lp, tick):  # fills plan_ap but commits INFEASIBLE
+        lp.plan_ap.begin(lp.plan_ap.n_intervals, tick, 150, lp.plan_ap.frame)
+        lp.plan_ap.commit(int(SolveStatus.INFEASIBLE))
+        return int(SolveStatus.INFEASIBLE)
+
+    def lies_ok(lp, tick):  # returns OK, but the plan it committed is NUMERIC
+        lp.plan_ap.begin(lp.plan_ap.n_intervals, tick, 150, lp.plan_ap.frame)
+        lp.plan_ap.commit(int(SolveStatus.NUMERIC))
+        return int(SolveStatus.OK)
+
+    def future(lp, tick):  # a usable plan that starts 10 s after the AG
+        lp.plan_ap.begin(lp.plan_ap.n_intervals, tick + 1500, 150, lp.plan_ap.frame)
+        lp.plan_ap.commit(int(SolveStatus.OK))
+        return int(SolveStatus.OK)
+
+    for replanner in (commits_infeasible, lies_ok, future):
+        loop = _ag_outcome(replanner)
+        assert loop.plan_ap.valid  # finite: the old check flew it
+        assert loop.mode_flags & ModeFlags.REPLAN_FAILED, replanner.__name__
+        assert not loop.mode_flags & ModeFlags.REPLAN_OK, replanner.__name__
+        assert loop.mode_flags & ModeFlags.NO_AP_PLAN, replanner.__name__
+        assert loop.mode == FlightMode.DESCENT, replanner.__name__
+        assert abs(loop.plan.r_m[0, 2] - 34.0) < 1.0  # vertical descent from the estimate
+    # a pre-loaded plan committed with a non-usable status is not flown either
+    loop, truth = _loop_near_the_site()
+    loop.plan_ap.commit(int(SolveStatus.MAX_ITER))
+    _fly(loop, truth, 4.0)
+    assert loop.mode_flags & ModeFlags.NO_AP_PLAN
+    assert loop.mode == FlightMode.DESCENT
+
+
+def test_touchdown_not_detected_far_from_the_site() -> None:
+    """NO_AP_PLAN descent 630 km downrange at 2 km altitude: z_L there is ~ -113 km
+    (curvature drop), the radial altitude ~ 2 km: no touchdown."""
+    loop, _ = _loop_near_the_site(preload_ap=False)
+    frame = site_frame(SC)
+    R = float(np.linalg.norm(frame.r_site_C))
+    th = 630e3 / R
+    r_L = np.array([(R + 2000.0) * np.sin(th), 0.0, (R + 2000.0) * np.cos(th) - R])
+    assert r_L[2] < -100e3
+    r_I, v_I = frame.state_I_from_L(r_L, np.zeros(3), 0.0)
+    q0 = _upright_q(frame)
+    loop.reset(r_I, v_I, q0, 1000.0, roll_ref_I=frame.R_LC.T @ np.array([0.0, 1.0, 0.0]))
+    truth = RigidBodyTruth(r_I, v_I, q0, 1000.0, loop.inertia.lookup(1000.0).copy())
+    sens = Sensors(seed=3, sigma_pos=0.4)
+    for tick in range(int(5.0 * 150)):  # the truth is held still: only the logic matters
+        loop.step(sens.fill(tick, truth))
+    assert loop.mode_flags & ModeFlags.NO_AP_PLAN
+    assert loop.mode == FlightMode.DESCENT
+    assert not loop.mode_flags & ModeFlags.TOUCHDOWN_DETECTED
+    assert abs(loop.altitude_m - 2000.0) < 100.0
+    assert abs(loop.altitude_estimate_m - 2000.0) < 100.0

@@ -46,6 +46,7 @@ from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
 from flightsw.control.thrust_command import ThrustCommand
 from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
 from flightsw.environment import point_mass_gravity_magnitude
+from flightsw.guidance.status import SolveStatus
 from flightsw.interface import ActuatorCommand, CommandFlags, SensorPacket, TelemetryRing
 from flightsw.mission.geometry import site_frame
 from flightsw.mission.scenario import Scenario
@@ -55,6 +56,13 @@ from flightsw.vehicle.engine import EngineLimits
 from flightsw.vehicle.rcs import RcsLayout
 
 Array = NDArray[np.float64]
+
+_USABLE_STATUS = frozenset(int(s) for s in SolveStatus if s.usable)
+
+
+def _usable(status: int) -> bool:
+    """A guidance status code that may be flown (:attr:`SolveStatus.usable`)."""
+    return status in _USABLE_STATUS
 
 
 class GncLoop:
@@ -115,6 +123,7 @@ class GncLoop:
         self._touchdown_alt = cfg.modes.touchdown_altitude_m
         r_site = sc.moon.surface_radius_m + sc.landing_site.altitude_m
         self._hover_accel = point_mass_gravity_magnitude(r_site, sc.moon.gm_m3_s2)
+        self._r_site_m = float(np.linalg.norm(self.frames.r_site_C))  # site radius [m]
         self._r_L = np.zeros(3)
         self._v_L = np.zeros(3)
         self.altitude_m = math.nan
@@ -294,24 +303,35 @@ class GncLoop:
         elif mode == FlightMode.AP and tick >= self.plan.end_tick:
             self._terminal_gate(tick)
         elif mode == FlightMode.DESCENT:
-            self.frames.set_time(tick / self.tick_rate_hz)
-            self.frames.state_to_plan(
-                PlanFrame.L, self.ekf.r_I_m, self.ekf.v_I_m_s, self._r_L, self._v_L
-            )
-            self.altitude_m = float(self._r_L[2])
+            # radial altitude above the site sphere, not the tangent-plane height z_L: far
+            # from the site (e.g. the NO_AP_PLAN fallback hundreds of km downrange) z_L is
+            # lower than the true height by the curvature drop ~d^2 / 2R (about 100 km at
+            # 630 km) and would report a touchdown at once
+            self.altitude_m = self.altitude_estimate_m
             if self.altitude_m <= self._touchdown_alt:
                 self.mode_flags |= ModeFlags.TOUCHDOWN_DETECTED
                 self._enter(FlightMode.TOUCHDOWN, tick)
 
     def _approach_gate(self, tick: int) -> None:
-        """AG: re-plan the AP from the current estimate, switch Q/R and margins (8.4)."""
+        """AG: re-plan the AP from the current estimate, switch Q/R and margins (8.4).
+
+        ``plan_ap`` is flown only when it is valid (finite), committed with a usable
+        :class:`~flightsw.guidance.status.SolveStatus` (OK / OK_INACCURATE) and starts no
+        later than ``tick``; otherwise the vertical-descent fallback (``NO_AP_PLAN``). A
+        replanner that raises is a guidance failure, not a flight-software one: it is
+        caught, flagged (``REPLAN_FAILED | REPLAN_RAISED``, status ``NO_STATUS``) and the
+        same rule decides what is flown."""
         if self.replanner is not None:
-            status = int(self.replanner(self, tick))
+            try:
+                status = int(self.replanner(self, tick))
+            except Exception:
+                status = NO_STATUS
+                self.mode_flags |= ModeFlags.REPLAN_RAISED
             self.last_replan_status = status
-            usable = status in (0, 1) and self.plan_ap.valid and self.plan_ap.t0_tick <= tick
-            self.mode_flags |= ModeFlags.REPLAN_OK if usable else ModeFlags.REPLAN_FAILED
+            ok = _usable(status) and self._ap_flyable(tick)
+            self.mode_flags |= ModeFlags.REPLAN_OK if ok else ModeFlags.REPLAN_FAILED
         self.set_phase(NavPhase.AP)
-        if self.plan_ap.valid:
+        if self._ap_flyable(tick):
             self.plan.copy_from(self.plan_ap)
             self._enter(FlightMode.AP, tick)
         else:
@@ -325,6 +345,11 @@ class GncLoop:
                 self._v_L,
             )
             self._start_descent(tick, float(self._r_L[0]), float(self._r_L[1]), float(self._r_L[2]))
+
+    def _ap_flyable(self, tick: int) -> bool:
+        """``plan_ap`` valid, committed with a usable status and started by ``tick``."""
+        ap = self.plan_ap
+        return ap.valid and _usable(ap.status) and ap.t0_tick <= tick
 
     def _terminal_gate(self, tick: int) -> None:
         """TG: vertical descent from the AP plan's final node (continuous reference)."""
@@ -382,8 +407,8 @@ class GncLoop:
 
     @property
     def altitude_estimate_m(self) -> float:
-        """|r_hat| minus the site radius [m] (touchdown detection input)."""
+        """Radial altitude of the estimate above the site radius [m]: ``|r_hat_I| - |r_site|``
+        (the touchdown detection input; equals the site-frame height z_L at the site)."""
         r = self.ekf.r_I_m
-        return math.sqrt(float(r[0]) ** 2 + float(r[1]) ** 2 + float(r[2]) ** 2) - float(
-            np.sqrt(np.dot(self.frames.r_site_C, self.frames.r_site_C))
-        )
+        x, y, z = float(r[0]), float(r[1]), float(r[2])
+        return math.sqrt(x * x + y * y + z * z) - self._r_site_m

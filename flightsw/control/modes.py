@@ -8,8 +8,10 @@
   eqs. 8.30/8.31 and the tracker to the margins of eq. 7.31 -> ``AP``;
 - at the end of the AP plan (the TG) -> ``DESCENT``: a plan in L from the TG node straight
   down at ``descent.speed_m_s``, specific thrust cancelling point-mass gravity at the site;
-- the estimated height above the site at or below ``touchdown_altitude_m`` ->
-  ``TOUCHDOWN`` (engine and RCS off) -> ``SAFE`` on the next tick.
+- the estimated radial altitude above the site radius (``|r_hat| - |r_site|``, not the
+  tangent-plane height z_L, which far from the site is low by the curvature drop) at or
+  below ``touchdown_altitude_m`` -> ``TOUCHDOWN`` (engine and RCS off) -> ``SAFE`` on the
+  next tick.
 
 :class:`ModeFlags` records what happened (e.g. a failed re-plan).
 """
@@ -36,10 +38,11 @@ class ModeFlags(enum.IntFlag):
     """Events of the mode logic (sticky until reset)."""
 
     NONE = 0
-    REPLAN_OK = 1  #: the AG re-plan returned a usable plan
-    REPLAN_FAILED = 2  #: it did not: the pre-loaded AP plan (if any) is flown
-    NO_AP_PLAN = 4  #: neither: vertical descent from the AG estimate
+    REPLAN_OK = 1  #: the AG re-plan returned a usable status and a flyable plan_ap
+    REPLAN_FAILED = 2  #: it did not: plan_ap is flown if flyable (usable, started)
+    NO_AP_PLAN = 4  #: no flyable plan_ap: vertical descent from the AG estimate
     TOUCHDOWN_DETECTED = 8
+    REPLAN_RAISED = 16  #: the replanner raised (caught; REPLAN_FAILED is set as well)
 
 
 def fill_descent_plan(
