@@ -50,13 +50,24 @@ def test_phases_and_offsets_exact_over_a_long_run() -> None:
     assert s.ticks_run == n_ticks
 
 
+class FakeClock:
+    """Injected ``clock_ns``: returns ``now`` [ns]; the test advances it."""
+
+    def __init__(self) -> None:
+        self.now = 0
+
+    def __call__(self) -> int:
+        return self.now
+
+
 def test_seconds_are_derived_never_accumulated() -> None:
-    s = Scheduler(150, [("a", 1, 0)])
-    acc = 0.0
-    for _ in range(150 * 712):
-        acc += 1.0 / 150.0
-    assert s.time_s(150 * 712) == 712.0  # exact
-    assert acc != 712.0  # what accumulation does (Appendix A.3)
+    s = Scheduler(150, [("a", 1, 0)], clock_ns=FakeClock())
+    s.reset(0)
+    for tick in range(150 * 712 + 1):
+        s.begin(tick)
+        s.end()
+    assert s.tick == 106800
+    assert s.time_s(s.tick) == 712.0  # exact: 106800 / 150, no summed dt (Appendix A.3)
     assert s.time_s(1) * 150 == 1.0
     assert s.ticks_from_seconds(5.0) == 750
     with pytest.raises(ValueError, match="whole number"):
@@ -64,34 +75,54 @@ def test_seconds_are_derived_never_accumulated() -> None:
 
 
 def test_skipped_and_repeated_ticks_are_cycle_slips() -> None:
-    s = Scheduler(150, [("a", 3, 0)])
+    clk = FakeClock()
+    s = Scheduler(150, [("a", 3, 0)], clock_ns=clk)  # tick period 6_666_666 ns
     s.reset(0)
-    for t in (0, 1, 2):
-        s.begin(t)
+
+    def tick(t: int, took_ns: int) -> int:
+        mask = s.begin(t)
+        clk.now += took_ns
         s.end()
-    s.begin(6)  # ticks 3, 4, 5 skipped
-    s.end()
+        clk.now += 1_000_000
+        return mask
+
+    for t in (0, 1, 2):
+        tick(t, 1_000_000)
+    assert (s.cycle_slips, s.overruns, s.ticks_missed) == (0, 0, 0)
+    tick(6, 1_000_000)  # ticks 3, 4, 5 skipped
     assert s.ticks_missed == 3
-    assert s.cycle_slips >= 3
-    slips = s.cycle_slips
-    assert s.begin(6) == 0  # repeated tick: nothing runs
-    s.end()
-    assert s.cycle_slips >= slips + 1
-    assert s.worst_step_time_s >= 0.0
+    assert s.cycle_slips == 3
+    assert tick(6, 1_000_000) == 0  # repeated tick: nothing runs, one slip
+    assert s.cycle_slips == 4
+    assert s.ticks_run == 4
+    tick(7, 10_000_000)  # 10 ms > 6.67 ms: an overrun
+    assert s.overruns == 1
+    assert s.cycle_slips == 5
+    assert s.worst_step_time_s == pytest.approx(0.010, abs=1e-12)
+    assert s.last_step_time_s == pytest.approx(0.010, abs=1e-12)
+    tick(8, 6_666_666)  # exactly one period: on time
+    assert s.overruns == 1
+    assert s.worst_step_time_s == pytest.approx(0.010, abs=1e-12)
 
 
 def test_group_timing_telemetry() -> None:
-    s = Scheduler(150, [("a", 3, 0), ("b", 5, 0)])
+    clk = FakeClock()
+    s = Scheduler(150, [("a", 3, 0), ("b", 5, 0)], clock_ns=clk)
     s.reset(0)
     for tick in range(30):
         mask = s.begin(tick)
         for g in s.groups:
             if mask & g.bit:
                 s.group_begin(g.index)
+                # group a overruns its 3-tick period (20 ms) once, on tick 9
+                clk.now += 25_000_000 if (g.name == "a" and tick == 9) else 2_000_000
                 s.group_end(g.index)
         s.end()
     assert list(s.group_runs) == [10, 6]
-    assert (s.group_worst_time_s >= 0.0).all()
+    assert list(s.group_slips) == [1, 0]
+    assert s.group_worst_time_s[0] == pytest.approx(0.025, abs=1e-12)
+    assert s.group_worst_time_s[1] == pytest.approx(0.002, abs=1e-12)
+    assert s.overruns == 1  # tick 9 also overran the 6.67 ms tick period
 
 
 @pytest.mark.parametrize(

@@ -18,13 +18,14 @@ deterministic):
 - ``ticks_missed``: the skipped ticks alone; ``overruns``: the late ticks alone;
 - ``group_slips[i]``: runs of group ``i`` that took longer than the group's period;
 - ``worst_step_time_s`` / ``group_worst_time_s[i]``: the longest wall time of a tick / a
-  group run, from ``time.perf_counter_ns``.
+  group run, from ``time.perf_counter_ns`` (or the injected ``clock_ns``).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,14 +60,23 @@ class Scheduler:
     """Tick counter, rate-group dispatch and timing telemetry.
 
     ``groups`` are ``(name, divisor, offset)`` in execution order; at most 31.
+    ``clock_ns``: the wall clock of the timing telemetry [ns] (``time.perf_counter_ns``;
+    a test injects a fake one to exercise the overrun and slip paths deterministically).
     """
 
-    def __init__(self, tick_rate_hz: int, groups: list[tuple[str, int, int]]) -> None:
+    def __init__(
+        self,
+        tick_rate_hz: int,
+        groups: list[tuple[str, int, int]],
+        *,
+        clock_ns: Callable[[], int] = time.perf_counter_ns,
+    ) -> None:
         if tick_rate_hz < 1:
             raise ValueError("tick_rate_hz must be a positive integer")
         if not 1 <= len(groups) <= 31:
             raise ValueError("between 1 and 31 rate groups")
         self.tick_rate_hz = int(tick_rate_hz)
+        self._clock_ns = clock_ns
         self.tick_period_ns = 1_000_000_000 // self.tick_rate_hz
         built: list[RateGroup] = []
         for i, (name, divisor, offset) in enumerate(groups):
@@ -147,7 +157,7 @@ class Scheduler:
         """Start tick ``tick``; returns the due mask. A tick that is not the expected one
         (the driver skipped ticks) counts the skipped ticks as cycle slips; a repeated or
         older tick runs nothing (mask 0) and counts one slip."""
-        self._t0_ns = time.perf_counter_ns()
+        self._t0_ns = self._clock_ns()
         if tick != self.expected_tick:
             if tick < self.expected_tick:
                 self.cycle_slips += 1
@@ -163,7 +173,7 @@ class Scheduler:
 
     def end(self) -> float:
         """Finish the current tick; returns its wall time [s] and updates the telemetry."""
-        dt_ns = time.perf_counter_ns() - self._t0_ns
+        dt_ns = self._clock_ns() - self._t0_ns
         if dt_ns > self.tick_period_ns:
             self.overruns += 1
             self.cycle_slips += 1
@@ -175,11 +185,11 @@ class Scheduler:
 
     def group_begin(self, index: int) -> None:
         """Mark the start of group ``index``'s work in this tick."""
-        self._group_t0[index] = time.perf_counter_ns()
+        self._group_t0[index] = self._clock_ns()
 
     def group_end(self, index: int) -> None:
         """Mark the end of group ``index``'s work; updates its run count, worst time, slips."""
-        dt_ns = time.perf_counter_ns() - self._group_t0[index]
+        dt_ns = self._clock_ns() - self._group_t0[index]
         self.group_runs[index] += 1
         if dt_ns > self._group_period_ns[index]:
             self.group_slips[index] += 1
