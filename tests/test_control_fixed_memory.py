@@ -146,3 +146,57 @@ def test_seeded_runs_are_bit_identical() -> None:
             assert a[3][name].tobytes() == b[3][name].tobytes(), name
     c = _seeded_flight(12)
     assert a[0].tobytes() != c[0].tobytes()
+
+
+def test_fixed_memory_through_ag_tg_descent_and_touchdown() -> None:
+    """The whole mode sequence (AG re-plan, TG, vertical descent, touchdown, safe) in the
+    measured window, closed loop with the test truth: no net allocation by flightsw, the
+    same buffers before and after."""
+    from flightsw.control import FlightMode, ModeFlags
+    from flightsw.control.guidance_plan import GuidancePlan
+    from tests.test_control_modes import _loop_near_the_site
+
+    loop, truth = _loop_near_the_site()
+    ap = GuidancePlan(loop.plan_ap.capacity, loop.plan_ap.tick_rate_hz)  # 'guidance' output
+    ap.copy_from(loop.plan_ap)
+    loop.plan_ap.valid = False  # only the re-plan at the AG provides the AP plan
+    calls = []
+
+    def replanner(lp, tick):
+        calls.append(tick)
+        lp.plan_ap.copy_from(ap)
+        return 0
+
+    sens = Sensors(seed=5, sigma_pos=0.4)
+    n_warm, n_total = 150, 4200
+
+    def fly(t0, t1):
+        for t in range(t0, t1):
+            cmd = loop.step(sens.fill(t, truth))
+            if cmd.mode < FlightMode.TOUCHDOWN:
+                truth.step(cmd.thrust_N, cmd.torque_B_Nm)
+
+    fly(0, n_warm)
+    assert loop.mode == FlightMode.MBP
+    loop.replanner = replanner
+    before = _buffers(loop)
+    tracemalloc.start(1)
+    try:
+        snap0 = tracemalloc.take_snapshot()
+        fly(n_warm, n_total)
+        snap1 = tracemalloc.take_snapshot()
+    finally:
+        tracemalloc.stop()
+    flt = [tracemalloc.Filter(True, "*flightsw*")]
+    diff = snap1.filter_traces(flt).compare_to(snap0.filter_traces(flt), "filename")
+    growth = sum(d.size_diff for d in diff)
+    assert growth <= 1024, [str(d) for d in diff[:5]]
+    assert _buffers(loop) == before
+    t = loop.mode_tick
+    assert calls == [450]
+    assert n_warm < t[FlightMode.AP] < t[FlightMode.DESCENT] < t[FlightMode.TOUCHDOWN]
+    assert t[FlightMode.SAFE] == t[FlightMode.TOUCHDOWN] + 15 < n_total
+    assert loop.mode == FlightMode.SAFE
+    assert loop.mode_flags & ModeFlags.REPLAN_OK
+    assert loop.mode_flags & ModeFlags.TOUCHDOWN_DETECTED
+    assert not loop.mode_flags & (ModeFlags.REPLAN_FAILED | ModeFlags.NO_AP_PLAN)
