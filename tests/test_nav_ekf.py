@@ -354,3 +354,27 @@ def test_point_mass_gravity_one_function_with_out() -> None:
     assert point_mass_gravity_magnitude(float(np.linalg.norm(r)), mu) == pytest.approx(
         float(np.linalg.norm(out)), rel=1e-14
     )
+
+
+def test_propagate_n_steps_equals_n_single_steps_and_is_capped() -> None:
+    """Skipped ticks: ``n_steps`` sub-steps of h == n single steps (flag PROPAGATION_GAP);
+    beyond MAX_PROPAGATION_SUBSTEPS the work is bounded."""
+    from flightsw.navigation.ekf import MAX_PROPAGATION_SUBSTEPS
+
+    r0, v0 = pdi_state_I(SC)
+    q0 = np.array([0.0, 0.0, 0.0, 1.0])
+    f_B, w_B = np.array([0.1, -0.2, 1.9]), np.array([1e-3, -2e-3, 5e-4])
+    a, b = Ekf(CFG, MU, 0.02), Ekf(CFG, MU, 0.02)
+    a.reset(r0, v0, q0)
+    b.reset(r0, v0, q0)
+    for _ in range(4):
+        a.propagate(f_B, w_B)
+    assert not a.flags & NavFlags.PROPAGATION_GAP
+    b.propagate(f_B, w_B, n_steps=4)
+    assert b.flags & NavFlags.PROPAGATION_GAP
+    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(a.P, b.P)
+    c = Ekf(CFG, MU, 0.02)
+    c.reset(r0, v0, q0)
+    c.propagate(f_B, w_B, n_steps=10 * MAX_PROPAGATION_SUBSTEPS)
+    assert c.count(NavFlags.PROPAGATED) == MAX_PROPAGATION_SUBSTEPS
