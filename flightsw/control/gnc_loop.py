@@ -305,7 +305,7 @@ class GncLoop:
         elif mode == FlightMode.DESCENT:
             # radial altitude above the site sphere, not the tangent-plane height z_L: far
             # from the site (e.g. the NO_AP_PLAN fallback hundreds of km downrange) z_L is
-            # lower than the true height by the curvature drop ~d^2 / 2R (about 100 km at
+            # lower than the true height by the curvature drop ~d^2 / 2R (about 113 km at
             # 630 km) and would report a touchdown at once
             self.altitude_m = self.altitude_estimate_m
             if self.altitude_m <= self._touchdown_alt:
