@@ -338,3 +338,43 @@ def test_spd_inverse_matches_numpy(m, seed) -> None:
     np.testing.assert_allclose(out @ S, np.eye(m), atol=1e-8)
     np.testing.assert_array_equal(out, out.T)
     assert not spd_inverse(-S, L, out)
+
+
+def test_point_mass_gravity_one_function_with_out() -> None:
+    """flightsw.environment: -mu r / |r|^3, the out= variant writes in place."""
+    from flightsw.environment import point_mass_gravity, point_mass_gravity_magnitude
+
+    mu = 4.9028e12
+    r = np.array([1.2e6, -1.0e6, 0.9e6])
+    out = np.zeros(3)
+    g = point_mass_gravity(r, mu, out=out)
+    assert g is out
+    np.testing.assert_allclose(out, -mu * r / np.linalg.norm(r) ** 3, rtol=1e-14)
+    np.testing.assert_allclose(point_mass_gravity(r, mu), out, rtol=0, atol=0)
+    assert point_mass_gravity_magnitude(float(np.linalg.norm(r)), mu) == pytest.approx(
+        float(np.linalg.norm(out)), rel=1e-14
+    )
+
+
+def test_propagate_n_steps_equals_n_single_steps_and_is_capped() -> None:
+    """Skipped ticks: ``n_steps`` sub-steps of h == n single steps (flag PROPAGATION_GAP);
+    beyond MAX_PROPAGATION_SUBSTEPS the work is bounded."""
+    from flightsw.navigation.ekf import MAX_PROPAGATION_SUBSTEPS
+
+    r0, v0 = pdi_state_I(SC)
+    q0 = np.array([0.0, 0.0, 0.0, 1.0])
+    f_B, w_B = np.array([0.1, -0.2, 1.9]), np.array([1e-3, -2e-3, 5e-4])
+    a, b = Ekf(CFG, MU, 0.02), Ekf(CFG, MU, 0.02)
+    a.reset(r0, v0, q0)
+    b.reset(r0, v0, q0)
+    for _ in range(4):
+        a.propagate(f_B, w_B)
+    assert not a.flags & NavFlags.PROPAGATION_GAP
+    b.propagate(f_B, w_B, n_steps=4)
+    assert b.flags & NavFlags.PROPAGATION_GAP
+    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(a.P, b.P)
+    c = Ekf(CFG, MU, 0.02)
+    c.reset(r0, v0, q0)
+    c.propagate(f_B, w_B, n_steps=10 * MAX_PROPAGATION_SUBSTEPS)
+    assert c.count(NavFlags.PROPAGATED) == MAX_PROPAGATION_SUBSTEPS

@@ -23,7 +23,10 @@ this order:
 The mode transitions are checked on tracker ticks, before the tracker runs.
 
 The on-board mass is book-kept from the commanded thrust, ``dm = -T / (g0 Isp)`` per tick
-(eq. 4.4), with the tick period (integer clock, no accumulated time).
+(eq. 4.4), with the tick period (integer clock, no accumulated time): the command of a
+tick for that tick, the previous (held) command for every tick the driver skipped. A
+repeated or older packet tick changes nothing. After skipped ticks the EKF propagates over
+the elapsed periods (``Ekf.propagate(n_steps=k)``, ``PROPAGATION_GAP``).
 """
 
 from __future__ import annotations
@@ -42,6 +45,8 @@ from flightsw.control.lqr import TrackerDesign
 from flightsw.control.modes import FlightMode, ModeFlags, fill_descent_plan
 from flightsw.control.thrust_command import ThrustCommand
 from flightsw.control.tracker import TrackerPhase, TrajectoryTracker
+from flightsw.environment import point_mass_gravity_magnitude
+from flightsw.guidance.status import SolveStatus
 from flightsw.interface import ActuatorCommand, CommandFlags, SensorPacket, TelemetryRing
 from flightsw.mission.geometry import site_frame
 from flightsw.mission.scenario import Scenario
@@ -51,6 +56,13 @@ from flightsw.vehicle.engine import EngineLimits
 from flightsw.vehicle.rcs import RcsLayout
 
 Array = NDArray[np.float64]
+
+_USABLE_STATUS = frozenset(int(s) for s in SolveStatus if s.usable)
+
+
+def _usable(status: int) -> bool:
+    """A guidance status code that may be flown (:attr:`SolveStatus.usable`)."""
+    return status in _USABLE_STATUS
 
 
 class GncLoop:
@@ -75,6 +87,8 @@ class GncLoop:
         self.scheduler = Scheduler.from_config(cfg)
         g = self.scheduler.groups
         self._bit_prop, self._bit_upd, self._bit_trk, self._bit_att = (x.bit for x in g)
+        self._prop_div, self._prop_offset = g[0].divisor, g[0].offset
+        self._prop_tick = -g[0].divisor  # tick of the last EKF propagation
         self.ekf = Ekf(
             cfg.navigation, sc.moon.gm_m3_s2, cfg.divisor("ekf_propagate") / cfg.tick_rate_hz
         )
@@ -108,7 +122,8 @@ class GncLoop:
         self._descent_margin_s = cfg.modes.descent_margin_s
         self._touchdown_alt = cfg.modes.touchdown_altitude_m
         r_site = sc.moon.surface_radius_m + sc.landing_site.altitude_m
-        self._hover_accel = sc.moon.gm_m3_s2 / r_site**2
+        self._hover_accel = point_mass_gravity_magnitude(r_site, sc.moon.gm_m3_s2)
+        self._r_site_m = float(np.linalg.norm(self.frames.r_site_C))  # site radius [m]
         self._r_L = np.zeros(3)
         self._v_L = np.zeros(3)
         self.altitude_m = math.nan
@@ -116,6 +131,8 @@ class GncLoop:
         self.telemetry = TelemetryRing(cfg.telemetry_capacity)
         self._dm_per_newton_tick = self.engine.alpha_s_m / cfg.tick_rate_hz
         self.mass_kg = sc.vehicle.wet_mass_kg
+        self._mass_tick = -1  # last tick whose command was charged to the mass
+        self._thrust_in_force_N = 0.0  # thrust [N] of that command (held until the next)
         self._roll_ref = np.zeros(3)
         self._torque_on = False
 
@@ -134,6 +151,11 @@ class GncLoop:
         The roll reference defaults to the descent-plane normal ``unit(r0 x v0)``."""
         self.scheduler.reset(tick)
         self.ekf.reset(r_I_m, v_I_m_s, q_BI)
+        # the propagation tick before ``tick`` (the estimate is at ``tick``): the first
+        # propagation then covers one period h, as every later one without skipped ticks
+        self._prop_tick = tick - 1 - (tick - 1 - self._prop_offset) % self._prop_div
+        self._mass_tick = tick - 1  # mass charged up to (excluding) the tick after this
+        self._thrust_in_force_N = 0.0
         self.tracker.reset()
         if roll_ref_I is None:
             np.copyto(self._roll_ref, np.cross(r_I_m, v_I_m_s))
@@ -166,21 +188,35 @@ class GncLoop:
 
     # -- one tick ------------------------------------------------------------------------
     def step(self, pkt: SensorPacket) -> ActuatorCommand:
-        """Run the groups due on ``pkt.tick``; returns the (preallocated) command."""
+        """Run the groups due on ``pkt.tick``; returns the (preallocated) command.
+
+        A repeated or older tick (the scheduler counts a slip) changes nothing: no group
+        runs, no mass is charged and the command in force is returned as it is. After
+        skipped ticks the EKF propagates over the elapsed periods and the mass is charged
+        for the elapsed ticks (module docstring)."""
         tick = pkt.tick
         sched = self.scheduler
+        fresh = tick >= sched.expected_tick
         mask = sched.begin(tick)
+        cmd = self.command
+        if not fresh:
+            sched.end()
+            return cmd
         ekf = self.ekf
         ekf.clear_flags()
         if mask & self._bit_prop:
             sched.group_begin(0)
-            ekf.propagate_packet(pkt)
+            k = (tick - self._prop_tick) // self._prop_div  # elapsed periods h
+            if k > 1 and isinstance(ekf, Ekf):
+                ekf.propagate_packet(pkt, k)
+            else:  # one period (or a navigation stand-in without sub-steps)
+                ekf.propagate_packet(pkt)
+            self._prop_tick = tick
             sched.group_end(0)
         if mask & self._bit_upd:
             sched.group_begin(1)
             ekf.update_packet(pkt)
             sched.group_end(1)
-        cmd = self.command
         if mask & self._bit_trk:
             sched.group_begin(2)
             self._modes(tick)
@@ -235,9 +271,15 @@ class GncLoop:
         cmd.throttle = self.thrust.throttle
         cmd.q_BI_cmd[:] = self.thrust.q_BI_cmd
         cmd.torque_B_Nm[:] = self.attitude.torque_B_Nm
-        # mass book-keeping: the commanded thrust acts for one tick (eq. 4.4)
-        m = self.mass_kg - T * self._dm_per_newton_tick
+        # mass book-keeping (eq. 4.4): the command of this tick acts for one tick; the
+        # previous one was held over the ticks the driver skipped since it was charged
+        skipped = tick - self._mass_tick - 1
+        if skipped < 0:
+            skipped = 0
+        m = self.mass_kg - (T + self._thrust_in_force_N * skipped) * self._dm_per_newton_tick
         self.mass_kg = m if m > self.dry_mass_kg else self.dry_mass_kg
+        self._mass_tick = tick
+        self._thrust_in_force_N = T
         sched.end()
         if mask & self._bit_trk:
             self._telemetry_row(tick)
@@ -261,24 +303,35 @@ class GncLoop:
         elif mode == FlightMode.AP and tick >= self.plan.end_tick:
             self._terminal_gate(tick)
         elif mode == FlightMode.DESCENT:
-            self.frames.set_time(tick / self.tick_rate_hz)
-            self.frames.state_to_plan(
-                PlanFrame.L, self.ekf.r_I_m, self.ekf.v_I_m_s, self._r_L, self._v_L
-            )
-            self.altitude_m = float(self._r_L[2])
+            # radial altitude above the site sphere, not the tangent-plane height z_L: far
+            # from the site (e.g. the NO_AP_PLAN fallback hundreds of km downrange) z_L is
+            # lower than the true height by the curvature drop ~d^2 / 2R (about 113 km at
+            # 630 km) and would report a touchdown at once
+            self.altitude_m = self.altitude_estimate_m
             if self.altitude_m <= self._touchdown_alt:
                 self.mode_flags |= ModeFlags.TOUCHDOWN_DETECTED
                 self._enter(FlightMode.TOUCHDOWN, tick)
 
     def _approach_gate(self, tick: int) -> None:
-        """AG: re-plan the AP from the current estimate, switch Q/R and margins (8.4)."""
+        """AG: re-plan the AP from the current estimate, switch Q/R and margins (8.4).
+
+        ``plan_ap`` is flown only when it is valid (finite), committed with a usable
+        :class:`~flightsw.guidance.status.SolveStatus` (OK / OK_INACCURATE) and starts no
+        later than ``tick``; otherwise the vertical-descent fallback (``NO_AP_PLAN``). A
+        replanner that raises is a guidance failure, not a flight-software one: it is
+        caught, flagged (``REPLAN_FAILED | REPLAN_RAISED``, status ``NO_STATUS``) and the
+        same rule decides what is flown."""
         if self.replanner is not None:
-            status = int(self.replanner(self, tick))
+            try:
+                status = int(self.replanner(self, tick))
+            except Exception:
+                status = NO_STATUS
+                self.mode_flags |= ModeFlags.REPLAN_RAISED
             self.last_replan_status = status
-            usable = status in (0, 1) and self.plan_ap.valid and self.plan_ap.t0_tick <= tick
-            self.mode_flags |= ModeFlags.REPLAN_OK if usable else ModeFlags.REPLAN_FAILED
+            ok = _usable(status) and self._ap_flyable(tick)
+            self.mode_flags |= ModeFlags.REPLAN_OK if ok else ModeFlags.REPLAN_FAILED
         self.set_phase(NavPhase.AP)
-        if self.plan_ap.valid:
+        if self._ap_flyable(tick):
             self.plan.copy_from(self.plan_ap)
             self._enter(FlightMode.AP, tick)
         else:
@@ -292,6 +345,11 @@ class GncLoop:
                 self._v_L,
             )
             self._start_descent(tick, float(self._r_L[0]), float(self._r_L[1]), float(self._r_L[2]))
+
+    def _ap_flyable(self, tick: int) -> bool:
+        """``plan_ap`` valid, committed with a usable status and started by ``tick``."""
+        ap = self.plan_ap
+        return ap.valid and _usable(ap.status) and ap.t0_tick <= tick
 
     def _terminal_gate(self, tick: int) -> None:
         """TG: vertical descent from the AP plan's final node (continuous reference)."""
@@ -349,8 +407,8 @@ class GncLoop:
 
     @property
     def altitude_estimate_m(self) -> float:
-        """|r_hat| minus the site radius [m] (touchdown detection input)."""
+        """Radial altitude of the estimate above the site radius [m]: ``|r_hat_I| - |r_site|``
+        (the touchdown detection input; equals the site-frame height z_L at the site)."""
         r = self.ekf.r_I_m
-        return math.sqrt(float(r[0]) ** 2 + float(r[1]) ** 2 + float(r[2]) ** 2) - float(
-            np.sqrt(np.dot(self.frames.r_site_C, self.frames.r_site_C))
-        )
+        x, y, z = float(r[0]), float(r[1]), float(r[2])
+        return math.sqrt(x * x + y * y + z * z) - self._r_site_m
