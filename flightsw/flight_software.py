@@ -238,7 +238,8 @@ class IdealNavigation:
     def clear_flags(self) -> None:
         self.flags = NavFlags.NONE
 
-    def propagate_packet(self, pkt: object) -> None:
+    def propagate_packet(self, pkt: object, n_steps: int = 1) -> None:
+        """The true state is copied every step, so elapsed periods need no sub-steps."""
         self.flags |= NavFlags.PROPAGATED
 
     def update_packet(self, pkt: object) -> None:

@@ -207,10 +207,7 @@ class GncLoop:
         if mask & self._bit_prop:
             sched.group_begin(0)
             k = (tick - self._prop_tick) // self._prop_div  # elapsed periods h
-            if k > 1 and isinstance(ekf, Ekf):
-                ekf.propagate_packet(pkt, k)
-            else:  # one period (or a navigation stand-in without sub-steps)
-                ekf.propagate_packet(pkt)
+            ekf.propagate_packet(pkt, k if k > 1 else 1)
             self._prop_tick = tick
             sched.group_end(0)
         if mask & self._bit_upd:
