@@ -150,8 +150,11 @@ def test_ap_time_variant_gravity_glide_slope_and_pointing(sc, mbp_solution):
     sched = prob.schedule()
     assert sched.theta_rad(0) == math.pi
     assert prob.data.pointing_max_rad == theta[0]  # the last pass used the final margin
-    # the unconstrained first pass needs ~6 deg, within 20 deg: straight to the final theta
-    assert len(res.passes) == 2
+    # the unconstrained first pass needs ~6 deg, within 20 deg: straight to the final theta;
+    # convergence is judged between two passes at the final theta (review fix: was 2 passes,
+    # comparing the final-theta pass with the unconstrained one)
+    assert len(res.passes) == 3
+    assert res.thetas_rad == [math.pi, theta[0], theta[0]]
     assert abs(res.costs_m_s[-1] - res.costs_m_s[-2]) < sc.guidance.ap.cost_tolerance_m_s
     tr = res.trajectory
     assert tr.frame == "L"

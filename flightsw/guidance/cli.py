@@ -4,7 +4,10 @@
 [--json] [--plot DIR]``: FILE is a standalone ``[guidance]`` problem
 (:mod:`flightsw.guidance.standalone`) or a mission scenario (its MBP, then its AP).
 Exit codes: 0 solved, 2 bad input (the message names the key), 3 infeasible, 1 other
-solver failure. With ``--json`` stdout is exactly one JSON object.
+solver failure. With ``--json`` stdout is exactly one JSON object. A phase whose successive
+passes hit ``max_passes`` before the cost settled keeps the status of its last (checked)
+pass, exits 0, and is flagged ``"converged": false`` with a ``message`` (JSON, per phase
+and at the top level) and ``NOT converged`` in the text output.
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ def phase_json(res: IterationResult) -> dict[str, Any]:
     final = res.final
     out: dict[str, Any] = {
         "status": final.status.label,
-        "message": final.message,
+        "message": res.message,
         "solve_time_s": res.solve_time_s,
         "solver_iterations": res.solver_iterations,
         "passes": len(res.passes),
@@ -175,6 +178,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         "solve_time_s": sum(d["solve_time_s"] for d in docs.values()),
         "solver_iterations": sum(d["solver_iterations"] for d in docs.values()),
         "passes": sum(d["passes"] for d in docs.values()),
+        "converged": all(d["converged"] for d in docs.values()) and plan.ap is not None,
         "phases": docs,
     }
     if args.plot:
@@ -214,7 +218,8 @@ def _report(
         f = res.final
         line = (
             f"[{name}] {f.status.label}: {len(res.passes)} pass(es), "
-            f"{res.solver_iterations} solver iterations, {res.solve_time_s * 1e3:.1f} ms"
+            f"{res.solver_iterations} solver iterations, {res.solve_time_s * 1e3:.1f} ms, "
+            + ("converged" if res.converged else "NOT converged")
         )
         print(line)
         for j, p in enumerate(res.passes):
@@ -222,8 +227,8 @@ def _report(
                 f"    pass {j + 1}: cost {p.cost_m_s:.6f} m/s, {p.iterations} it, "
                 f"{p.solve_time_s * 1e3:.1f} ms, {p.status.label}"
             )
-        if f.message:
-            print(f"    {f.message}")
+        if res.message:
+            print(f"    {res.message}")
         tr = f.trajectory
         if tr is not None and f.status.usable:
             print(

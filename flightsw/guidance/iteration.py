@@ -11,7 +11,21 @@ Loose-to-tight pointing (4.2.2): the first pass has no attitude constraint (thet
 then theta goes linearly from ``start_deg`` to its final value over ``steps`` passes, each
 with the axes of the previous trajectory; when the previous trajectory already meets the final
 theta about its new axes, the next pass goes straight to the final theta (the loose steps only
-keep intermediate passes feasible). Convergence is declared only at the final theta.
+keep intermediate passes feasible).
+
+Convergence is declared only between two *consecutive passes that both use the final theta*:
+pass j (nominal updated from pass j-1) and pass j-1 (also at the final theta). A pass at a
+looser or no pointing margin is never the reference of the cost change, so with pointing at
+least two passes are made at the final theta (the AP: pass 1 loose, passes 2 and 3 final,
+g(r_k) updated twice). Without pointing every pass is "at the final theta" and the test is
+the thesis's (Table 4.7: pass 2 against pass 1).
+
+At ``max_passes`` without convergence the last pass is returned with its own (checked)
+status and ``IterationResult.converged = False``; the CLI prints and emits it
+(``converged: false`` and a message). The status is kept, not mapped to MAX_ITER: the last
+pass is a checked optimum of a convex problem about the previous pass's nominal, and
+MAX_ITER means the *solver's* iteration limit. A caller that requires convergence tests
+``converged``.
 """
 
 from __future__ import annotations
@@ -53,6 +67,20 @@ class IterationResult:
 
     passes: list[PassResult] = field(default_factory=list)
     converged: bool = False
+    #: pointing margin theta used by each pass [rad] (pi = off / no pointing)
+    thetas_rad: list[float] = field(default_factory=list)
+
+    @property
+    def message(self) -> str:
+        """Why the result is not a converged, usable plan ("" when it is)."""
+        if self.passes and self.final.message:
+            return self.final.message
+        if self.passes and self.final.status.usable and not self.converged:
+            return (
+                f"not converged: |change of cost| stayed above the tolerance after "
+                f"{len(self.passes)} passes (max_passes)"
+            )
+        return ""
 
     @property
     def final(self) -> PassResult:
@@ -100,20 +128,26 @@ def solve_successive(
     out = IterationResult()
     stage = 0  # position in the pointing schedule
     for j in range(max_passes):
+        theta = math.pi
         if pointing is not None:
-            data.pointing_max_rad = pointing.theta_rad(stage)
+            theta = pointing.theta_rad(stage)
+            data.pointing_max_rad = theta
         res = solver.solve(data)
         out.passes.append(res)
+        out.thetas_rad.append(theta)
         if not res.status.usable:
             return out
-        final_theta = pointing is None or pointing.is_final(stage)
         if update is None and pointing is None:
             out.converged = True
             return out
-        if j > 0 and final_theta:
+        at_final = pointing is None or theta == pointing.final_rad
+        # compare only with a previous pass made at the same, final, pointing margin
+        if j > 0 and at_final and out.thetas_rad[-2] == theta:
             if abs(res.cost_m_s - out.passes[-2].cost_m_s) < cost_tolerance_m_s:
                 out.converged = True
                 return out
+        if j == max_passes - 1:
+            break  # keep ``data`` = the problem of the returned pass
         if update is not None:
             update(data, res.trajectory)
         stage += 1
