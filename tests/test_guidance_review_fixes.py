@@ -116,3 +116,24 @@ def test_cli_reports_an_unconverged_phase(tmp_path, capsys):
     code = main(["guidance", "solve", str(p)])
     out = capsys.readouterr().out
     assert "NOT converged" in out
+
+
+def _mars():
+    from flightsw.guidance.standalone import load_standalone, mars_case_path, standalone_problem
+    from flightsw.mission.schema import read_toml
+
+    return standalone_problem(load_standalone(read_toml(str(mars_case_path()))))
+
+
+def test_failed_check_returns_no_trajectory_and_no_cost():
+    from flightsw.guidance.solver import GuidanceSolver
+
+    st, data = _mars()
+    # a negative tolerance makes every check fail: the solver's OK must not leak through
+    res = GuidanceSolver(st, check_tolerance=-1.0).solve(data)
+    assert res.status is SolveStatus.NUMERIC
+    assert res.trajectory is None and math.isnan(res.cost_m_s)
+    assert res.check is not None and not res.check.ok
+    assert "check failed" in res.message
+    ok = GuidanceSolver(st).solve(data)
+    assert ok.status is SolveStatus.OK and ok.trajectory is not None

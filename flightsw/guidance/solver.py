@@ -80,7 +80,12 @@ class Trajectory:
 
 @dataclass
 class PassResult:
-    """Result of one solve: status, cost (delta-v [m/s]), solver diagnostics, check."""
+    """Result of one solve: status, cost (delta-v [m/s]), solver diagnostics, check.
+
+    ``cost_m_s`` and ``trajectory`` are set only when the status is usable *and* the
+    independent check passed; otherwise they are NaN / None and ``message`` says why
+    (``check`` keeps the failed report).
+    """
 
     status: SolveStatus
     cost_m_s: float = math.nan
@@ -146,11 +151,14 @@ class GuidanceSolver:
             data, self.model.disc, self._x, self._u, tolerance=self.check_tolerance
         )
         if not out.check.ok:
+            # design.md: a solution is used only after the independent check; a failed one
+            # is not returned at all (no cost, no trajectory), only the diagnosis
             name, val = out.check.worst
             out.status = SolveStatus.NUMERIC
             out.message = (
                 f"solver reported {res.raw_status} but the check failed: {name} = {val:.3g}"
             )
+            return out
         out.cost_m_s = data.dt_s * float(np.sum(self._u[:, 3]))
         out.trajectory = self._trajectory(data)
         return out
