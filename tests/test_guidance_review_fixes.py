@@ -7,6 +7,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from flightsw.guidance.iteration import PointingSchedule, solve_successive
 from flightsw.guidance.solver import PassResult, Trajectory
@@ -137,3 +138,63 @@ def test_failed_check_returns_no_trajectory_and_no_cost():
     assert "check failed" in res.message
     ok = GuidanceSolver(st).solve(data)
     assert ok.status is SolveStatus.OK and ok.trajectory is not None
+
+
+@pytest.mark.parametrize("order", [None, 1, 2, 3])
+def test_constant_a_closed_form_equals_the_matrix_exponential(order):
+    import scipy.linalg
+
+    from flightsw.guidance.discretisation import NU, NX, Discretisation, _taylor_expm
+    from flightsw.guidance.problem import GravityModel, ProblemData, ProblemStructure
+
+    rng = np.random.default_rng(3)
+    st = ProblemStructure(n_steps=5, gravity=GravityModel.TIME_VARIANT, taylor_order=order)
+    for _ in range(3):
+        dt, isp = float(rng.uniform(0.05, 7.0)), float(rng.uniform(200.0, 400.0))
+        data = ProblemData(
+            st,
+            dt_s=dt,
+            r0_m=(1.0, 2.0, 3.0),
+            v0_m_s=(0.0, 0.0, 0.0),
+            m0_kg=1000.0,
+            rf_m=(0.0, 0.0, 0.0),
+            vf_m_s=(0.0, 0.0, 0.0),
+            thrust_min_N=100.0,
+            thrust_max_N=1000.0,
+            isp_s=isp,
+            g0_m_s2=9.80665,
+            g_m_s2=rng.normal(size=(5, 3)),
+        )
+        d = Discretisation(5)
+        d.fill(data)
+        M = np.zeros((NX + NU, NX + NU))
+        M[0:3, 3:6] = np.eye(3) * dt
+        M[3:6, NX : NX + 3] = np.eye(3) * dt
+        M[6, NX + 3] = -data.alpha_s_m * dt
+        E = scipy.linalg.expm(M) if order is None else _taylor_expm(M[None], order)[0]
+        for k in range(5):
+            np.testing.assert_allclose(d.A[k], E[0:NX, 0:NX], atol=1e-14, rtol=1e-13)
+            np.testing.assert_allclose(d.B[k], E[0:NX, NX:], atol=1e-14, rtol=1e-13)
+            np.testing.assert_allclose(d.c[k], d.B[k][:, 0:3] @ data.g_m_s2[k], rtol=1e-13)
+
+
+def _raise(*a, **k):
+    raise AssertionError("scipy.linalg.expm called")
+
+
+def test_time_variant_g_refills_call_no_scipy(monkeypatch):
+    """design.md: scipy never in a flight step; the AG re-plan (AP, g(r_k)) refills freely."""
+    import scipy.linalg
+
+    from flightsw.guidance.phases import ap_problem
+    from flightsw.guidance.solver import GuidanceSolver
+    from flightsw.mission.scenario import load_scenario
+
+    prob = ap_problem(load_scenario(), 1000.0)
+    gs = GuidanceSolver(prob.structure)
+    monkeypatch.setattr(scipy.linalg, "expm", _raise)
+    first = prob.solve_with(gs)  # every pass refills the time-variant g(r_k)
+    assert first.status is SolveStatus.OK and first.converged and len(first.passes) >= 2
+    prob.data.v0_m_s[:] += (0.5, -0.3, 0.2)  # an AG re-plan from another state
+    again = prob.solve_with(gs)
+    assert again.status.usable and again.converged

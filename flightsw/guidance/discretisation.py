@@ -41,6 +41,18 @@ class Discretisation:
 
     ``A`` (N, 7, 7), ``B`` (N, 7, 4), ``c`` (N, 7): ``x_k+1 = A[k] x_k + B[k] u_k + c[k]``
     in SI units of the problem frame.
+
+    Uniform and time-variant g (eqs. 4.23, 4.84): ``A_c`` is the same at every node and the
+    augmented matrix ``M = [[A_c, B_c], [0, 0]] dt`` is nilpotent (``M^3 = 0``), so the exact
+    ZOH of eqs. 4.26/4.27 is the closed form ``A = [[I, dt I, 0], [0, I, 0], [0, 0, 1]]``,
+    ``B = [[dt^2/2 I, 0], [dt I, 0], [0, -a dt]]`` (the Taylor series of eqs. 4.78/4.79 is
+    exact from order 2; order 1 drops the dt^2/2 block). It is written in place, no scipy,
+    and only when (dt, a, order) change: a refill of the time-variant g(r_k) (the AP, also
+    the AG re-plan inside a flight step) only recomputes ``c_k = B [g_k; 0]``.
+
+    LTV (eq. 4.77, the MBP): ``A_c(r_k)`` differs per node and ``scipy.linalg.expm`` (or
+    the Taylor series) runs on every pass. That is allowed by design.md only because the
+    MBP is planned at PDI (``FlightSoftware.reset``), before the flight loop, never in a step.
     """
 
     def __init__(self, n_steps: int) -> None:
@@ -49,29 +61,51 @@ class Discretisation:
         self.B = np.zeros((n_steps, NX, NU))
         self.c = np.zeros((n_steps, NX))
         self._M = np.zeros((n_steps, NX + NU, NX + NU))
+        self._w2 = np.zeros(n_steps)
+        self._const_key: tuple | None = None  # (dt, a, order) of the constant A, B
 
     def fill(self, data: ProblemData) -> None:
         """Compute A_k, B_k, c_k for ``data`` (gravity model and order from its structure)."""
         s = data.structure
         n, dt = self.n_steps, data.dt_s
-        M = self._M
-        M.fill(0.0)
-        M[:, 0:3, 3:6] = np.eye(3) * dt
-        M[:, 3:6, NX : NX + 3] = np.eye(3) * dt
-        M[:, 6, NX + 3] = -data.alpha_s_m * dt
         if s.gravity is GravityModel.LTV:
+            self._const_key = None
+            M = self._M
+            M.fill(0.0)
+            for i in range(3):
+                M[:, i, 3 + i] = dt
+                M[:, 3 + i, NX + i] = dt
+            M[:, 6, NX + 3] = -data.alpha_s_m * dt
             r = data.r_nominal_m
-            w2 = data.mu_m3_s2 / np.einsum("ij,ij->i", r, r) ** 1.5
+            w2 = np.einsum("ij,ij->i", r, r, out=self._w2)
+            w2 **= 1.5
+            np.divide(data.mu_m3_s2, w2, out=w2)
             for i in range(3):
                 M[:, 3 + i, i] = -w2 * dt
             self._expm_rows(M, range(n), s.taylor_order)
             self.c.fill(0.0)
             return
         # uniform / time-variant g: A_c is the same at every node (eq. 4.84)
-        self._expm_rows(M, range(1), s.taylor_order)
-        self.A[1:] = self.A[0]
-        self.B[1:] = self.B[0]
+        key = (dt, data.alpha_s_m, s.taylor_order)
+        if key != self._const_key:
+            self._fill_constant(dt, data.alpha_s_m, s.taylor_order)
+            self._const_key = key
         np.einsum("kij,kj->ki", self.B[:, :, 0:3], data.g_m_s2, out=self.c)
+
+    def _fill_constant(self, dt_s: float, alpha_s_m: float, order: int | None) -> None:
+        """Closed-form exact (or order-1 Taylor) ZOH of the double integrator, in place."""
+        A, B = self.A, self.B
+        A.fill(0.0)
+        B.fill(0.0)
+        half_dt2 = 0.5 * dt_s * dt_s if (order is None or order >= 2) else 0.0
+        for i in range(3):
+            A[:, i, i] = 1.0
+            A[:, 3 + i, 3 + i] = 1.0
+            A[:, i, 3 + i] = dt_s
+            B[:, i, i] = half_dt2
+            B[:, 3 + i, i] = dt_s
+        A[:, 6, 6] = 1.0
+        B[:, 6, 3] = -alpha_s_m * dt_s
 
     def _expm_rows(self, M: Array, rows: range, order: int | None) -> None:
         sl = slice(rows.start, rows.stop)
