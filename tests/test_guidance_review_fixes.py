@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from types import SimpleNamespace
@@ -198,3 +199,40 @@ def test_time_variant_g_refills_call_no_scipy(monkeypatch):
     prob.data.v0_m_s[:] += (0.5, -0.3, 0.2)  # an AG re-plan from another state
     again = prob.solve_with(gs)
     assert again.status.usable and again.converged
+
+
+@pytest.mark.parametrize("phase", ["mbp", "ap"])
+def test_api_dt_that_does_not_divide_the_phase_is_a_config_error(phase):
+    from flightsw.errors import ConfigError
+    from flightsw.guidance.phases import ap_problem, mbp_problem
+    from flightsw.mission.scenario import load_scenario
+
+    sc = load_scenario()
+    with pytest.raises(ConfigError) as exc:
+        if phase == "mbp":
+            mbp_problem(sc, dt_s=5.1)  # 660 s / 5.1 s = 129.4: was silently 5.116 s
+        else:
+            ap_problem(sc, 1000.0, dt_s=0.3)  # 52 s / 0.3 s = 173.3
+    assert exc.value.key == f"guidance.{phase}.dt_s"
+    assert "allowed" in str(exc.value) and "dt_s" in str(exc.value)
+    ok = mbp_problem(sc, dt_s=4.0) if phase == "mbp" else ap_problem(sc, 1000.0, dt_s=0.5)
+    assert ok.data.dt_s == (4.0 if phase == "mbp" else 0.5)
+
+
+def test_mbp_target_rotation_follows_the_scenario_with_an_override():
+    from flightsw.guidance.phases import mbp_problem
+    from flightsw.mission.geometry import gate_state_I
+    from flightsw.mission.scenario import load_scenario
+
+    sc = load_scenario()
+    tf = sc.approach_gate.time_of_flight_s
+    still = dataclasses.replace(sc, truth=dataclasses.replace(sc.truth, rotation=False))
+    rf_rot, vf_rot = gate_state_I(sc, sc.approach_gate, tf, rotation=True)
+    rf_0, vf_0 = gate_state_I(sc, sc.approach_gate, tf, rotation=False)
+    assert sc.truth.rotation
+    np.testing.assert_array_equal(mbp_problem(sc).data.rf_m, rf_rot)
+    np.testing.assert_array_equal(mbp_problem(still).data.rf_m, rf_0)
+    np.testing.assert_array_equal(mbp_problem(still).data.vf_m_s, vf_0)
+    np.testing.assert_array_equal(mbp_problem(sc, rotation=False).data.rf_m, rf_0)
+    np.testing.assert_array_equal(mbp_problem(still, rotation=True).data.vf_m_s, vf_rot)
+    assert np.linalg.norm(rf_rot - rf_0) > 1000.0

@@ -19,9 +19,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightsw.attitude.frames import SiteFrame
+from flightsw.errors import ConfigError
 from flightsw.guidance.discretisation import gravity_point_mass
 from flightsw.guidance.iteration import IterationResult, PointingSchedule, solve_successive
-from flightsw.guidance.problem import Array, GravityModel, ProblemData, ProblemStructure
+from flightsw.guidance.problem import (
+    MAX_STEPS,
+    Array,
+    GravityModel,
+    ProblemData,
+    ProblemStructure,
+)
 from flightsw.guidance.solver import GuidanceSolver, Trajectory
 from flightsw.guidance.status import SolveStatus
 from flightsw.mission.geometry import gate_state_I, pdi_state_I, site_frame
@@ -29,8 +36,28 @@ from flightsw.mission.scenario import PhaseGuidanceConfig, Scenario
 from flightsw.vehicle.engine import EngineLimits
 
 
-def _steps(tf_s: float, dt_s: float) -> int:
-    return round(tf_s / dt_s)
+def _steps(tf_s: float, dt_s: float, key: str) -> int:
+    """N = tf/dt; raises ConfigError (naming ``key``) unless dt divides tf exactly.
+
+    ``dt`` is never silently changed: 5.1 s over a 660 s phase is refused, not flown as
+    660/129 s. The message lists the allowed neighbours tf/k.
+    """
+    if not (math.isfinite(dt_s) and dt_s > 0.0):
+        raise ConfigError(f"dt = {dt_s!r} s; allowed finite and > 0", key=key)
+    n = tf_s / dt_s
+    k = round(n)
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        lo, hi = max(1, math.floor(n)), max(1, math.ceil(n))
+        near = sorted({tf_s / lo, tf_s / hi}, reverse=True)
+        raise ConfigError(
+            f"dt = {dt_s:g} s does not divide the phase duration tf = {tf_s:g} s into whole "
+            f"steps; allowed tf/k for an integer k in [1, {MAX_STEPS}], e.g. "
+            + " or ".join(f"{v:.6g} s" for v in near),
+            key=key,
+        )
+    if k > MAX_STEPS:
+        raise ConfigError(f"tf/dt = {k} steps; allowed at most {MAX_STEPS}", key=key)
+    return k
 
 
 def sensor_pointing_axes(r_L_m: Array, gamma_rad: float, out: Array | None = None) -> Array:
@@ -126,15 +153,26 @@ def gravity_L(frame: SiteFrame, mu_m3_s2: float, r_L_m: Array) -> Array:
 
 
 def mbp_problem(
-    sc: Scenario, *, dt_s: float | None = None, taylor_order: int | None = None
+    sc: Scenario,
+    *,
+    dt_s: float | None = None,
+    taylor_order: int | None = None,
+    rotation: bool | None = None,
 ) -> PhaseProblem:
-    """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target."""
+    """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target.
+
+    ``dt_s`` [s] overrides ``guidance.mbp.dt_s`` (must divide the phase: ConfigError with
+    key ``guidance.mbp.dt_s`` otherwise); ``rotation`` overrides ``sc.truth.rotation``:
+    with rotation the target is where the AG (fixed in L) is at t_f, with its inertial
+    velocity (ch. 6, Lunar Rotation); without, the AG of a non-rotating Moon.
+    """
     cfg = sc.guidance.mbp
     dt = cfg.dt_s if dt_s is None else dt_s
     tf = sc.approach_gate.time_of_flight_s
     order = cfg.taylor_order if taylor_order is None else taylor_order
+    rot = sc.truth.rotation if rotation is None else bool(rotation)
     st = ProblemStructure(
-        n_steps=_steps(tf, dt),
+        n_steps=_steps(tf, dt, "guidance.mbp.dt_s"),
         gravity=GravityModel.LTV,
         glide_slope=False,
         pointing=cfg.pointing_max_deg is not None,
@@ -143,7 +181,7 @@ def mbp_problem(
     )
     eng = EngineLimits.from_config(sc.vehicle.engine)
     r0, v0 = pdi_state_I(sc)
-    rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=True)
+    rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=rot)
     data = ProblemData(
         st,
         dt_s=tf / st.n_steps,
@@ -162,16 +200,20 @@ def mbp_problem(
         pointing_axes=r0 / np.linalg.norm(r0),
         frame="I",
     )
-    return PhaseProblem("mbp", st, data, cfg, site_frame(sc))
+    return PhaseProblem("mbp", st, data, cfg, site_frame(sc, rotation=rot))
 
 
 def ap_problem(sc: Scenario, m0_kg: float, *, dt_s: float | None = None) -> PhaseProblem:
-    """The AP (AG -> TG) in frame L with time-variant g, glide slope and sensor pointing."""
+    """The AP (AG -> TG) in frame L with time-variant g, glide slope and sensor pointing.
+
+    ``m0_kg`` initial (AG) mass [kg]; ``dt_s`` [s] overrides ``guidance.ap.dt_s`` (must
+    divide the phase: ConfigError with key ``guidance.ap.dt_s`` otherwise).
+    """
     cfg = sc.guidance.ap
     dt = cfg.dt_s if dt_s is None else dt_s
     tf = sc.terminal_gate.time_of_flight_s
     st = ProblemStructure(
-        n_steps=_steps(tf, dt),
+        n_steps=_steps(tf, dt, "guidance.ap.dt_s"),
         gravity=GravityModel.TIME_VARIANT,
         glide_slope=cfg.glide_slope_deg is not None,
         pointing=cfg.pointing_max_deg is not None,
