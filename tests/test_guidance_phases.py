@@ -10,18 +10,13 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from flightsw.guidance.discretisation import (
-    Discretisation,
-    continuous_matrices,
-    harmonic_check,
-    simulate_discrete,
-)
+from flightsw.attitude.quaternion import dcm_from_quat, quat_from_axis_angle
+from flightsw.guidance.discretisation import NU, NX, Discretisation
 from flightsw.guidance.iteration import PointingSchedule
 from flightsw.guidance.phases import (
     ap_problem,
     gravity_L,
     mbp_problem,
-    sensor_axis_by_rotations,
     sensor_pointing_axes,
 )
 from flightsw.guidance.problem import GravityModel, ProblemData, ProblemStructure
@@ -29,6 +24,63 @@ from flightsw.guidance.solver import GuidanceSolver
 from flightsw.guidance.status import SolveStatus
 from flightsw.mission.geometry import gate_state_I
 from flightsw.mission.scenario import load_scenario
+
+
+# -- test-only references (moved out of the flight modules) -------------------------------
+def continuous_matrices(alpha_s_m: float, w2_s2: float = 0.0):
+    """``A_c`` (eq. 4.24/4.77, with ``-w2 I`` in the v-from-r block) and ``B_c`` (eq. 4.25).
+
+    ``w2_s2 = mu/|r|^3`` [1/s^2] (0 for uniform gravity); ``alpha_s_m`` is a (eq. 4.4).
+    """
+    A = np.zeros((NX, NX))
+    A[0:3, 3:6] = np.eye(3)
+    A[3:6, 0:3] = -w2_s2 * np.eye(3)
+    B = np.zeros((NX, NU))
+    B[3:6, 0:3] = np.eye(3)
+    B[6, 3] = -alpha_s_m
+    return A, B
+
+
+def simulate_discrete(disc, x0, u):
+    """States x_0..x_N (N+1, 7) from x_0 and controls u (N, 4) through ``disc``."""
+    n = disc.n_steps
+    x = np.empty((n + 1, NX))
+    x[0] = x0
+    for k in range(n):
+        x[k + 1] = disc.A[k] @ x[k] + disc.B[k] @ u[k] + disc.c[k]
+    return x
+
+
+def harmonic_check(mu_m3_s2: float, r_m, dt_s: float) -> tuple[float, float]:
+    """Closed form ``(cos w dt, sin(w dt)/w)`` of the LTV A_d r-blocks."""
+    w = math.sqrt(mu_m3_s2 / float(np.dot(r_m, r_m)) ** 1.5)
+    return math.cos(w * dt_s), math.sin(w * dt_s) / w
+
+
+def _frame_rotation(axis, angle_rad: float):
+    """Frame rotation R (eq. 3.7) about a body axis, from the shared attitude library."""
+    return dcm_from_quat(quat_from_axis_angle(np.asarray(axis, dtype=float), angle_rad))
+
+
+def sensor_axis_by_rotations(r_L_m, gamma_rad: float):
+    """Eq. 4.73 literally for one position: ``R_z(-tau) R_y(-gamma) R_z(tau) r_hat``."""
+    r = np.asarray(r_L_m, dtype=float)
+    tau = math.atan2(r[1], r[0])
+    z, y = (0.0, 0.0, 1.0), (0.0, 1.0, 0.0)
+    return (
+        _frame_rotation(z, -tau)
+        @ _frame_rotation(y, -gamma_rad)
+        @ _frame_rotation(z, tau)
+        @ (r / np.linalg.norm(r))
+    )
+
+
+def test_frame_rotations_are_the_thesis_elementary_rotations():
+    c, s = math.cos(0.4), math.sin(0.4)
+    rz = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    np.testing.assert_allclose(_frame_rotation((0, 0, 1), 0.4), rz, atol=1e-15)
+    np.testing.assert_allclose(_frame_rotation((0, 1, 0), 0.4), ry, atol=1e-15)
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,6 @@ gravity sits in ``A_c(r_k) = [[0, I, 0], [-mu/|r_k|^3 I, 0, 0], [0, 0, 0]]``.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import scipy.linalg
 
@@ -20,20 +18,6 @@ from flightsw.guidance.problem import Array, GravityModel, ProblemData
 
 NX = 7  #: state size [r, v, z]
 NU = 4  #: control size [tau, sigma]
-
-
-def continuous_matrices(alpha_s_m: float, w2_s2: float = 0.0) -> tuple[Array, Array]:
-    """``A_c`` (eq. 4.24/4.77, with ``-w2 I`` in the v-from-r block) and ``B_c`` (eq. 4.25).
-
-    ``w2_s2 = mu/|r|^3`` [1/s^2] (0 for uniform gravity); ``alpha_s_m`` is a (eq. 4.4).
-    """
-    A = np.zeros((NX, NX))
-    A[0:3, 3:6] = np.eye(3)
-    A[3:6, 0:3] = -w2_s2 * np.eye(3)
-    B = np.zeros((NX, NU))
-    B[3:6, 0:3] = np.eye(3)
-    B[6, 3] = -alpha_s_m
-    return A, B
 
 
 class Discretisation:
@@ -132,24 +116,8 @@ def _taylor_expm(M: Array, order: int) -> Array:
     return out
 
 
-def simulate_discrete(disc: Discretisation, x0: Array, u: Array, out: Array | None = None) -> Array:
-    """States x_0..x_N (N+1, 7) from x_0 and controls u (N, 4) through ``disc``."""
-    n = disc.n_steps
-    x = np.empty((n + 1, NX)) if out is None else out
-    x[0] = x0
-    for k in range(n):
-        x[k + 1] = disc.A[k] @ x[k] + disc.B[k] @ u[k] + disc.c[k]
-    return x
-
-
 def gravity_point_mass(mu_m3_s2: float, r_m: Array) -> Array:
     """Point-mass gravity -mu r/|r|^3 (eq. 4.75) of (..., 3) positions [m/s^2]."""
     r = np.asarray(r_m, dtype=float)
     d = np.sqrt(np.einsum("...i,...i->...", r, r))[..., None]
     return -mu_m3_s2 * r / d**3
-
-
-def harmonic_check(mu_m3_s2: float, r_m: Array, dt_s: float) -> tuple[float, float]:
-    """Closed form ``(cos w dt, sin(w dt)/w)`` of the LTV A_d r-blocks (tests)."""
-    w = math.sqrt(mu_m3_s2 / float(np.dot(r_m, r_m)) ** 1.5)
-    return math.cos(w * dt_s), math.sin(w * dt_s) / w

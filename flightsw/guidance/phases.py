@@ -79,23 +79,6 @@ def sensor_pointing_axes(r_L_m: Array, gamma_rad: float, out: Array | None = Non
     return out
 
 
-def _rz(angle: float) -> Array:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(angle: float) -> Array:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
-def sensor_axis_by_rotations(r_L_m: Array, gamma_rad: float) -> Array:
-    """Eq. 4.73 literally for one position (tests compare it with the closed form)."""
-    r = np.asarray(r_L_m, dtype=float)
-    tau = math.atan2(r[1], r[0])
-    return _rz(-tau) @ _ry(-gamma_rad) @ _rz(tau) @ (r / np.linalg.norm(r))
-
-
 @dataclass
 class PhaseProblem:
     """A phase ready to solve: structure, data (refilled per pass) and the nominal update."""
