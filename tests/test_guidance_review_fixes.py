@@ -236,3 +236,15 @@ def test_mbp_target_rotation_follows_the_scenario_with_an_override():
     np.testing.assert_array_equal(mbp_problem(sc, rotation=False).data.rf_m, rf_0)
     np.testing.assert_array_equal(mbp_problem(still, rotation=True).data.vf_m_s, vf_rot)
     assert np.linalg.norm(rf_rot - rf_0) > 1000.0
+
+
+def test_standalone_angle_specs_are_the_scenario_phase_specs():
+    from flightsw.guidance.standalone import StandaloneGuidanceConfig
+    from flightsw.mission.scenario import PhaseGuidanceConfig
+
+    mine = {f.name: f for f in dataclasses.fields(StandaloneGuidanceConfig)}
+    theirs = {f.name: f for f in dataclasses.fields(PhaseGuidanceConfig)}
+    for name in ("glide_slope_deg", "pointing_max_deg"):
+        a, b = dict(mine[name].metadata), dict(theirs[name].metadata)
+        a.pop("doc"), b.pop("doc")
+        assert a == b and mine[name].default == theirs[name].default

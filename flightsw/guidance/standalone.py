@@ -11,10 +11,12 @@ The Mars case of Table 5.1 is ``flightsw/guidance/data/mars_acikmese_ploen.toml`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
+from typing import Any
 
 from flightsw.errors import ConfigError
 from flightsw.guidance.problem import (
@@ -24,9 +26,25 @@ from flightsw.guidance.problem import (
     ProblemStructure,
     SlackNode,
 )
+from flightsw.mission.scenario import PhaseGuidanceConfig
 from flightsw.mission.schema import from_mapping, spec
 
 Vec3 = tuple[float, float, float]
+
+
+def spec_from(owner: type, name: str, *, doc: str | None = None) -> Any:
+    """A new field with the same default, unit and range as ``owner.name`` (its own doc).
+
+    Shares one definition of a setting between two config classes (a dataclass ``Field``
+    object itself cannot be reused: dataclass processing binds it to its class).
+    """
+    f = {f.name: f for f in dataclasses.fields(owner)}[name]
+    meta = dict(f.metadata)
+    if doc is not None:
+        meta["doc"] = doc
+    if f.default is dataclasses.MISSING:
+        return dataclasses.field(metadata=meta)
+    return dataclasses.field(default=f.default, metadata=meta)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,21 +63,15 @@ class StandaloneGuidanceConfig:
     v0: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="initial velocity")
     rf: Vec3 = spec("m", lo=-1.0e8, hi=1.0e8, doc="final position (glide-slope apex)")
     vf: Vec3 = spec("m/s", lo=-1.0e5, hi=1.0e5, doc="final velocity")
-    glide_slope_deg: float | None = spec(
-        "deg",
-        lo=0.0,
-        lo_open=True,
-        hi=90.0,
-        hi_open=True,
-        default=None,
-        doc="glide slope above the horizon (eq. 4.66); none = off",
+    # one definition of the shared angles: PhaseGuidanceConfig (the scenario's phases)
+    glide_slope_deg: float | None = spec_from(
+        PhaseGuidanceConfig,
+        "glide_slope_deg",
+        doc="glide slope above the horizon (eq. 4.66), cone about rf; none = off",
     )
-    pointing_max_deg: float | None = spec(
-        "deg",
-        lo=0.0,
-        lo_open=True,
-        hi=180.0,
-        default=None,
+    pointing_max_deg: float | None = spec_from(
+        PhaseGuidanceConfig,
+        "pointing_max_deg",
         doc="thrust within this angle of +z (eq. 4.71); none = off",
     )
     dry_mass: float | None = spec("kg", lo=0.0, lo_open=True, default=None, doc="final-mass floor")
