@@ -248,3 +248,56 @@ def test_standalone_angle_specs_are_the_scenario_phase_specs():
         a, b = dict(mine[name].metadata), dict(theirs[name].metadata)
         a.pop("doc"), b.pop("doc")
         assert a == b and mine[name].default == theirs[name].default
+
+
+def test_plot_under_a_file_is_exit_2_with_a_message(tmp_path, capsys):
+    from flightsw.cli import main
+    from flightsw.guidance.standalone import mars_case_path
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for bad in (afile / "sub", afile):
+        code = main(["guidance", "solve", str(mars_case_path()), "--plot", str(bad)])
+        err = capsys.readouterr().err
+        assert code == 2
+        assert "--plot" in err and "Traceback" not in err
+    assert afile.read_text() == "x"
+
+
+def test_atomic_writers_replace_whole_files_and_clean_up(tmp_path):
+    from flightsw.io_atomic import atomic_write, atomic_write_bytes, atomic_write_text
+
+    p = tmp_path / "out.txt"
+    atomic_write_text(p, "old\n")
+    atomic_write_bytes(tmp_path / "b.bin", b"\x00\x01")
+    assert (tmp_path / "b.bin").read_bytes() == b"\x00\x01"
+
+    def broken(f):
+        f.write(b"half")
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(p, broken)
+    assert p.read_text() == "old\n"  # the destination is untouched
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["b.bin", "out.txt"]  # no temp left
+
+
+def test_guidance_plots_are_written_atomically(tmp_path, monkeypatch):
+    import os
+
+    from flightsw.cli import main
+    from flightsw.guidance.standalone import mars_case_path
+
+    replaced = []
+    real = os.replace
+
+    def spy(src, dst):
+        replaced.append((os.path.dirname(src), str(dst)))
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", spy)
+    assert main(["guidance", "solve", str(mars_case_path()), "--plot", str(tmp_path)]) == 0
+    pngs = sorted(p.name for p in tmp_path.iterdir())
+    assert pngs == ["parameters.png", "trajectory.png"]
+    assert {os.path.basename(d) for _, d in replaced} == set(pngs)
+    assert all(src == str(tmp_path) for src, _ in replaced)  # temp file in the same dir

@@ -16,10 +16,12 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from flightsw.errors import ConfigError
 from flightsw.guidance.backends import backend_names
 from flightsw.guidance.iteration import IterationResult
 from flightsw.guidance.solver import FORMULATIONS
@@ -130,10 +132,32 @@ def _exit_code(status: SolveStatus) -> int:
     return EXIT_FAILURE
 
 
+def plot_dir(arg: str) -> Path:
+    """The ``--plot`` directory, created if needed; a path that cannot be a directory
+    (a file, or under a file; no permission) is bad input: ConfigError naming ``--plot``."""
+    out = Path(arg)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise ConfigError(
+            f"cannot use {arg!r} as the plot directory ({why}); allowed: an existing "
+            "directory or a path that can be created as one",
+            key="--plot",
+        ) from None
+    if not out.is_dir():
+        raise ConfigError(
+            f"{arg!r} exists and is not a directory; allowed: a directory", key="--plot"
+        )
+    return out
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from flightsw.guidance.standalone import is_standalone, load_standalone, standalone_problem
     from flightsw.mission.schema import read_toml
 
+    if args.plot:  # checked before any solve: bad input is exit 2, not a traceback
+        plot_dir(args.plot)
     raw = read_toml(args.file)
     if is_standalone(raw):
         cfg = load_standalone(raw, file=args.file)

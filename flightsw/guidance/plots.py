@@ -3,7 +3,9 @@
 ``plot_trajectory(traj, dir, prefix)`` writes ``<prefix>trajectory.png`` (path in the
 vertical planes and mass, Fig. 5.2) and ``<prefix>parameters.png`` (position, velocity,
 thrust acceleration, thrust magnitude against its bounds and the thrust angle from the
-vertical, Fig. 5.4). matplotlib is imported here only, with the Agg backend.
+vertical, Fig. 5.4). matplotlib is imported here only, with the Agg backend. Each PNG is
+written atomically (temporary file in the same directory, then ``os.replace``:
+:func:`flightsw.io_atomic.savefig_atomic`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from flightsw.guidance.solver import Trajectory
+from flightsw.io_atomic import savefig_atomic
 
 
 def plot_trajectory(
@@ -64,7 +67,7 @@ def plot_trajectory(
     fig.suptitle(title or f"trajectory, frame {traj.frame}")
     fig.tight_layout()
     p = out / f"{prefix}trajectory.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
 
@@ -93,7 +96,7 @@ def plot_trajectory(
     fig.suptitle((title or "parameters") + f", frame {traj.frame}")
     fig.tight_layout()
     p = out / f"{prefix}parameters.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     return paths
