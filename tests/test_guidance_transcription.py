@@ -13,7 +13,7 @@ import math
 import cvxpy as cp
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from flightsw.guidance.backends import BackendResult
@@ -238,6 +238,8 @@ def test_refill_in_place_equals_fresh_build(inst_a, inst_b, formulation):
         pointing_max_rad=data_b.pointing_max_rad,
         dry_mass_kg=data_b.dry_mass_kg,
     )
+    # b's numbers with a's N can exceed the burn time (tf = N_a dt_b): not a refill case
+    assume(data_b.validate() is None)
     reused = make_transcription(s_a, formulation)
     reused.fill(data_a)
     L = reused.layout

@@ -74,6 +74,13 @@ class ScaledModel:
         self.cos_point = -1.0
         self.axes = np.zeros((n, 3))
         self._t = np.zeros(n + 1)
+        # work buffers of fill() (fixed memory: nothing (N)-sized is allocated per refill)
+        self._x0 = np.zeros(NX)
+        self._ratio_A = np.zeros((NX, NX))  # dx_j / dx_i
+        self._ratio_B = np.zeros((NX, NU))  # du_j / dx_i
+        self._ti = np.zeros(n)
+        self._zb = tuple(np.zeros(n) for _ in range(4))  # z1, z2, mu1, mu2 at slack nodes
+        self._zn = tuple(np.zeros(n) for _ in range(4))  # the same at nodes 1..N
 
     def fill(self, data: ProblemData) -> None:
         """Refill every array from ``data`` (same shapes, same buffers)."""
@@ -87,33 +94,44 @@ class ScaledModel:
         sc = self.scaling
         dx, du, ox = sc.dx, sc.du, sc.ox
         d = self.disc
-        np.multiply(d.A, dx[None, None, :] / dx[None, :, None], out=self.Ahat)
-        np.multiply(d.B, du[None, None, :] / dx[None, :, None], out=self.Bhat)
+        np.divide(dx[None, :], dx[:, None], out=self._ratio_A)
+        np.multiply(d.A, self._ratio_A, out=self.Ahat)
+        np.divide(du[None, :], dx[:, None], out=self._ratio_B)
+        np.multiply(d.B, self._ratio_B, out=self.Bhat)
         # chat = (A ox + c - ox) / dx
         np.einsum("kij,j->ki", d.A, ox, out=self.chat)
         self.chat += d.c
         self.chat -= ox
         self.chat /= dx
-        x0 = np.empty(NX)
+        x0 = self._x0
         x0[0:3], x0[3:6], x0[6] = data.r0_m, data.v0_m_s, data.z0
-        self.x0s[:] = (x0 - ox) / dx
-        self.xfs[0:3] = (data.rf_m - ox[0:3]) / dx[0:3]
-        self.xfs[3:6] = data.vf_m_s / dx[3:6]
+        np.subtract(x0, ox, out=self.x0s)
+        self.x0s /= dx
+        np.subtract(data.rf_m, ox[0:3], out=self.xfs[0:3])
+        np.divide(data.vf_m_s, dx[3:6], out=self.xfs[3:6])
+        self.xfs[0:3] /= dx[0:3]
         self.dts = data.dt_s / sc.time_s
 
         t = data.t_nodes_s(out=self._t)
         acc, Z, z0 = sc.accel_m_s2, sc.z_unit, data.z0
-        ti = t[self.slack_z]
-        z1, z2, mu1, mu2 = data.z_bounds(ti)
-        self.beta1[:] = mu1 * Z / acc
-        self.gamma1[:] = mu1 * (1.0 + z1 - z0) / acc
-        self.beta2[:] = mu2 * Z / acc
-        self.gamma2[:] = mu2 * (1.0 + z2 - z0) / acc
+        ti = np.take(t, self.slack_z, out=self._ti)
+        z1, z2, mu1, mu2 = data.z_bounds(ti, out=self._zb)
+        # beta = mu Z / ACC, gamma = mu (1 + z - z0) / ACC (eq. 4.16 in scaled units)
+        np.multiply(mu1, Z / acc, out=self.beta1)
+        np.subtract(z1, z0 - 1.0, out=self.gamma1)
+        self.gamma1 *= mu1
+        self.gamma1 /= acc
+        np.multiply(mu2, Z / acc, out=self.beta2)
+        np.subtract(z2, z0 - 1.0, out=self.gamma2)
+        self.gamma2 *= mu2
+        self.gamma2 /= acc
         s = self.structure
         if s.mass_bounds:
-            z1n, z2n, _, _ = data.z_bounds(t[1:])
-            self.zs_hi[:] = (z1n - z0) / Z
-            self.zs_lo[:] = (z2n - z0) / Z
+            z1n, z2n, _, _ = data.z_bounds(t[1:], out=self._zn)
+            np.subtract(z1n, z0, out=self.zs_hi)
+            self.zs_hi /= Z
+            np.subtract(z2n, z0, out=self.zs_lo)
+            self.zs_lo /= Z
         if s.dry_mass_floor:
             self.zs_dry = (math.log(data.dry_mass_kg) - z0) / Z
         if s.glide_slope:

@@ -156,23 +156,36 @@ class ProblemData:
         np.multiply(np.arange(n + 1, dtype=float), self.dt_s, out=out)
         return out
 
-    def z_bounds(self, t_s: Array) -> tuple[Array, Array, Array, Array]:
+    def z_bounds(
+        self, t_s: Array, out: tuple[Array, Array, Array, Array] | None = None
+    ) -> tuple[Array, Array, Array, Array]:
         """z1, z2, mu1, mu2 of eqs. 4.17/4.18 at times ``t_s`` [s].
 
         ``z1 = ln(m0 - a T_l t)``, ``z2 = ln(m0 - a T_h t)``, ``mu1 = T_l e^-z1``,
         ``mu2 = T_h e^-z2``; mu in m/s^2. Raises ConfigError where m0 - a T_h t <= 0.
+        ``out``: four arrays shaped like ``t_s`` to write into (no allocation).
         """
         a = self.alpha_s_m
-        m_lo = self.m0_kg - a * self.thrust_max_N * t_s
-        if np.any(m_lo <= 0.0):
+        if out is None:
+            out = tuple(np.empty(np.shape(t_s)) for _ in range(4))  # type: ignore[assignment]
+        z1, z2, mu1, mu2 = out
+        # m = m0 - a T t, written into z1/z2 first, then their logarithms
+        np.multiply(t_s, -a * self.thrust_max_N, out=z2)
+        z2 += self.m0_kg
+        if np.min(z2) <= 0.0:
             raise ConfigError(
                 "the engine at thrust_max would burn the whole mass before tf; "
                 f"allowed tf < m0 g0 Isp / T_h = {self.m0_kg / (a * self.thrust_max_N):.6g} s",
                 key="tf",
             )
-        z1 = np.log(self.m0_kg - a * self.thrust_min_N * t_s)
-        z2 = np.log(m_lo)
-        return z1, z2, self.thrust_min_N * np.exp(-z1), self.thrust_max_N * np.exp(-z2)
+        np.multiply(t_s, -a * self.thrust_min_N, out=z1)
+        z1 += self.m0_kg
+        # mu = T / m (eq. 4.17), before the logarithm turns m into z
+        np.divide(self.thrust_min_N, z1, out=mu1)
+        np.divide(self.thrust_max_N, z2, out=mu2)
+        np.log(z1, out=z1)
+        np.log(z2, out=z2)
+        return z1, z2, mu1, mu2
 
     def validate(self) -> str | None:
         """Why these numbers cannot be solved (non-finite or out of range), or None.

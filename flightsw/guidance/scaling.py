@@ -43,31 +43,34 @@ class Scaling:
         """ACC = V/T [m/s^2]."""
         return self.speed_m_s / self.time_s
 
+    @staticmethod
+    def _units(data: ProblemData) -> tuple[float, float, float]:
+        """L [m], V [m/s], Z of the problem's boundary conditions (all strictly positive)."""
+        d, v0, vf = data.rf_m - data.r0_m, data.v0_m_s, data.vf_m_s
+        L = max(math.sqrt(float(d @ d)), 1.0)
+        dv0 = math.sqrt(float(v0 @ v0))
+        dvf = math.sqrt(float(vf @ vf))
+        ddv = math.sqrt(sum((float(v0[i]) - float(vf[i])) ** 2 for i in range(3)))
+        V = max(dv0, dvf, ddv, L / data.tf_s, 1e-3)
+        m_end = data.m0_kg - data.alpha_s_m * data.thrust_max_N * data.tf_s
+        Z = math.log(data.m0_kg / m_end) if m_end > 0.0 else 1.0
+        return L, V, max(Z, 1e-6)
+
     @classmethod
     def for_problem(cls, data: ProblemData) -> Scaling:
         """Units from the problem's boundary conditions (all strictly positive)."""
-        L = max(float(np.linalg.norm(data.r0_m - data.rf_m)), 1.0)
-        V = max(
-            float(np.linalg.norm(data.v0_m_s)),
-            float(np.linalg.norm(data.vf_m_s)),
-            float(np.linalg.norm(data.v0_m_s - data.vf_m_s)),
-            L / data.tf_s,
-            1e-3,
-        )
-        m_end = data.m0_kg - data.alpha_s_m * data.thrust_max_N * data.tf_s
-        Z = math.log(data.m0_kg / m_end) if m_end > 0.0 else 1.0
-        Z = max(Z, 1e-6)
-        acc = V * V / L
-        dx = np.array([L, L, L, V, V, V, Z])
-        ox = np.zeros(7)
-        ox[0:3] = data.rf_m
-        ox[6] = data.z0
-        return cls(L, V, Z, dx, ox, np.full(4, acc))
+        out = cls(1.0, 1.0, 1.0, np.zeros(7), np.zeros(7), np.zeros(4))
+        out.update(data)
+        return out
 
     def update(self, data: ProblemData) -> None:
-        """Recompute the units in place for new boundary conditions."""
-        new = Scaling.for_problem(data)
-        self.length_m, self.speed_m_s, self.z_unit = new.length_m, new.speed_m_s, new.z_unit
-        self.dx[:] = new.dx
-        self.ox[:] = new.ox
-        self.du[:] = new.du
+        """Recompute the units in place for new boundary conditions (no new arrays)."""
+        L, V, Z = self._units(data)
+        self.length_m, self.speed_m_s, self.z_unit = L, V, Z
+        self.dx[0:3] = L
+        self.dx[3:6] = V
+        self.dx[6] = Z
+        self.ox[0:3] = data.rf_m
+        self.ox[3:6] = 0.0
+        self.ox[6] = data.z0
+        self.du[:] = V * V / L
