@@ -301,3 +301,76 @@ def test_guidance_plots_are_written_atomically(tmp_path, monkeypatch):
     assert pngs == ["parameters.png", "trajectory.png"]
     assert {os.path.basename(d) for _, d in replaced} == set(pngs)
     assert all(src == str(tmp_path) for src, _ in replaced)  # temp file in the same dir
+
+
+def _reference_violations(data, disc, x, u):
+    """The checker's formulas written plainly (allocating), as before the buffers."""
+    from flightsw.guidance.problem import SlackNode
+    from flightsw.guidance.scaling import Scaling
+
+    sc = Scaling.for_problem(data)
+    L, V, Z, acc = sc.length_m, sc.speed_m_s, sc.z_unit, sc.accel_m_s2
+    s, n, v = data.structure, data.n_steps, {}
+    unit = np.array([L, L, L, V, V, V, Z])
+    pred = np.einsum("kij,kj->ki", disc.A, x[:-1]) + np.einsum("kij,kj->ki", disc.B, u) + disc.c
+    v["dynamics"] = np.max(np.abs(x[1:] - pred) / unit)
+    v["initial_state"] = np.max(np.abs(x[0] - np.r_[data.r0_m, data.v0_m_s, data.z0]) / unit)
+    v["final_position"] = np.max(np.abs(x[-1, 0:3] - data.rf_m)) / L
+    v["final_velocity"] = np.max(np.abs(x[-1, 3:6] - data.vf_m_s)) / V
+    v["thrust_cone"] = np.max(np.linalg.norm(u[:, 0:3], axis=1) - u[:, 3]) / acc
+    iz = np.arange(n) if s.slack_node is SlackNode.START else np.arange(1, n + 1)
+    t = data.t_nodes_s()
+    z1, z2, mu1, mu2 = data.z_bounds(t[iz])
+    z = x[iz, 6]
+    v["slack_lower"] = np.max(mu1 * (1.0 - (z - z1)) - u[:, 3]) / acc
+    v["slack_upper"] = np.max(u[:, 3] - mu2 * (1.0 - (z - z2))) / acc
+    z1n, z2n, _, _ = data.z_bounds(t[1:])
+    v["mass_bounds"] = max(np.max(x[1:, 6] - z1n), np.max(z2n - x[1:, 6])) / Z
+    v["dry_mass"] = max(0.0, math.log(data.dry_mass_kg) - x[-1, 6]) / Z
+    d = x[1:, 0:3] - data.rf_m
+    v["glide_slope"] = (
+        np.max(np.hypot(d[:, 0], d[:, 1]) - d[:, 2] / math.tan(data.glide_slope_rad)) / L
+    )
+    along = np.einsum("ki,ki->k", data.pointing_axes, u[:, 0:3])
+    v["pointing"] = np.max(u[:, 3] * math.cos(data.pointing_max_rad) - along) / acc
+    return {k: max(0.0, float(val)) for k, val in v.items()}
+
+
+@pytest.mark.parametrize("slack_node", ["start", "end"])
+def test_preallocated_checker_equals_the_plain_formulas(slack_node):
+    from flightsw.guidance.check import SolutionChecker
+    from flightsw.guidance.problem import ProblemData, ProblemStructure
+    from flightsw.guidance.solver import GuidanceSolver
+
+    st0, d0 = _mars()
+    st = ProblemStructure(
+        n_steps=st0.n_steps,
+        glide_slope=True,
+        pointing=True,
+        mass_bounds=True,
+        dry_mass_floor=True,
+        slack_node=slack_node,
+    )
+    fields = {f.name: getattr(d0, f.name) for f in dataclasses.fields(ProblemData)}
+    fields.update(
+        structure=st, g_m_s2=d0.g_m_s2[0], r_nominal_m=None, pointing_axes=(0.0, 0.0, 1.0)
+    )
+    fields.update(pointing_max_rad=math.radians(60.0), dry_mass_kg=1000.0)
+    data = ProblemData(**fields)
+    gs = GuidanceSolver(st)
+    res = gs.solve(data)
+    assert res.trajectory is not None
+    checker = SolutionChecker(st)
+    rng = np.random.default_rng(0)
+    addresses = None
+    for scale in (0.0, 1e-4, 1e-2):
+        x = gs._x * (1.0 + scale * rng.standard_normal(gs._x.shape))
+        u = gs._u * (1.0 + scale * rng.standard_normal(gs._u.shape))
+        rep = checker.check(data, gs.model.disc, x, u)
+        ref = _reference_violations(data, gs.model.disc, x, u)
+        assert set(rep.violations) == set(ref)
+        for k, val in ref.items():
+            assert rep.violations[k] == pytest.approx(val, rel=1e-12, abs=1e-15), k
+        bufs = (checker._pred.ctypes.data, checker._zb[0].ctypes.data, id(rep))
+        addresses = addresses or bufs
+        assert bufs == addresses  # same buffers, same report object

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flightsw.guidance.discretisation import Discretisation
-from flightsw.guidance.problem import Array, ProblemData, SlackNode
+from flightsw.guidance.problem import Array, ProblemData, ProblemStructure, SlackNode
 from flightsw.guidance.scaling import Scaling
 
 #: default acceptance threshold on every normalised violation
@@ -43,6 +43,130 @@ class CheckReport:
         k = max(self.violations, key=self.violations.__getitem__)
         return k, self.violations[k]
 
+    def copy(self) -> CheckReport:
+        """An independent snapshot (the solver's checker refills its report every call)."""
+        return CheckReport(dict(self.violations), self.tolerance, self.finite)
+
+
+class SolutionChecker:
+    """The independent check with every work array allocated once for a structure.
+
+    :meth:`check` writes into its own buffers and refills one :class:`CheckReport` (the
+    same object every call; its ``violations`` dict has fixed keys for the structure).
+    Left per call: the Python floats of the violation values and numpy's small reduction
+    results (a few hundred bytes), no (N)-sized arrays.
+    """
+
+    def __init__(self, structure: ProblemStructure, *, tolerance: float = CHECK_TOLERANCE) -> None:
+        s = structure
+        n = s.n_steps
+        self.structure = s
+        self.report = CheckReport(tolerance=tolerance)
+        names = ["dynamics", "initial_state", "final_position", "final_velocity"]
+        names += ["thrust_cone", "slack_lower", "slack_upper"]
+        names += ["mass_bounds"] if s.mass_bounds else []
+        names += ["dry_mass"] if s.dry_mass_floor else []
+        names += ["glide_slope"] if s.glide_slope else []
+        names += ["pointing"] if s.pointing else []
+        self.report.violations.update(dict.fromkeys(names, 0.0))
+        self._scaling = Scaling.for_problem_shape()
+        self._unit = np.zeros(7)
+        self._x0 = np.zeros(7)
+        self._pred = np.zeros((n, 7))
+        self._tmp = np.zeros((n, 7))
+        self._n1 = np.zeros(n)
+        self._n2 = np.zeros(n)
+        self._t = np.zeros(n + 1)
+        self._ti = np.zeros(n)
+        self._zb = tuple(np.zeros(n) for _ in range(4))
+        self._d = np.zeros((n, 3))
+        if s.slack_node is SlackNode.START:
+            self._iz = np.arange(n)
+        else:
+            self._iz = np.arange(1, n + 1)
+
+    def check(self, data: ProblemData, disc: Discretisation, x: Array, u: Array) -> CheckReport:
+        """Check states x (N+1, 7) [r m, v m/s, z] and controls u (N, 4) [tau, sigma m/s^2]."""
+        rep = self.report
+        v = rep.violations
+        for key in v:
+            v[key] = 0.0
+        rep.finite = bool(np.isfinite(x).all() and np.isfinite(u).all())
+        if not rep.finite:
+            return rep
+        sc = self._scaling
+        sc.update(data)
+        L, V, Z, acc = sc.length_m, sc.speed_m_s, sc.z_unit, sc.accel_m_s2
+        s = data.structure
+        unit = self._unit
+        unit[0:3], unit[3:6], unit[6] = L, V, Z
+        # dynamics residual (eq. 4.32): x_k+1 - (A_k x_k + B_k u_k + c_k), per unit
+        pred, tmp = self._pred, self._tmp
+        np.einsum("kij,kj->ki", disc.A, x[:-1], out=pred)
+        np.einsum("kij,kj->ki", disc.B, u, out=tmp)
+        pred += tmp
+        pred += disc.c
+        np.subtract(x[1:], pred, out=tmp)
+        np.abs(tmp, out=tmp)
+        tmp /= unit
+        v["dynamics"] = float(tmp.max())
+        x0 = self._x0
+        x0[0:3], x0[3:6], x0[6] = data.r0_m, data.v0_m_s, data.z0
+        x0 -= x[0]
+        np.abs(x0, out=x0)
+        x0 /= unit
+        v["initial_state"] = float(x0.max())
+        v["final_position"] = max(abs(float(x[-1, i]) - float(data.rf_m[i])) for i in range(3)) / L
+        v["final_velocity"] = (
+            max(abs(float(x[-1, 3 + i]) - float(data.vf_m_s[i])) for i in range(3)) / V
+        )
+        # thrust cone (eq. 4.19)
+        tau_norm = np.einsum("ki,ki->k", u[:, 0:3], u[:, 0:3], out=self._n1)
+        np.sqrt(tau_norm, out=tau_norm)
+        tau_norm -= u[:, 3]
+        v["thrust_cone"] = float(tau_norm.max()) / acc
+        # slack bounds (eq. 4.16) at the pairing of the structure
+        t = data.t_nodes_s(out=self._t)
+        ti = np.take(t, self._iz, out=self._ti)
+        z1, z2, mu1, mu2 = data.z_bounds(ti, out=self._zb)
+        w = self._n2
+        # mu1 (1 - (z - z1)) - sigma <= 0
+        np.take(x[:, 6], self._iz, out=w)
+        np.subtract(z1, w, out=z1)  # z1 - z
+        z1 += 1.0
+        z1 *= mu1
+        z1 -= u[:, 3]
+        v["slack_lower"] = float(z1.max()) / acc
+        # sigma - mu2 (1 - (z - z2)) <= 0
+        np.subtract(z2, w, out=z2)
+        z2 += 1.0
+        z2 *= mu2
+        np.subtract(u[:, 3], z2, out=z2)
+        v["slack_upper"] = float(z2.max()) / acc
+        if s.mass_bounds:
+            z1n, z2n, _, _ = data.z_bounds(t[1:], out=self._zb)
+            z1n -= x[1:, 6]
+            np.negative(z1n, out=z1n)  # z - z1
+            z2n -= x[1:, 6]  # z2 - z
+            v["mass_bounds"] = max(float(z1n.max()), float(z2n.max())) / Z
+        if s.dry_mass_floor:
+            v["dry_mass"] = max(0.0, math.log(data.dry_mass_kg) - float(x[-1, 6])) / Z
+        if s.glide_slope:
+            d = np.subtract(x[1:, 0:3], data.rf_m, out=self._d)
+            horiz = np.hypot(d[:, 0], d[:, 1], out=self._n1)
+            np.multiply(d[:, 2], 1.0 / math.tan(data.glide_slope_rad), out=self._n2)
+            horiz -= self._n2
+            v["glide_slope"] = float(horiz.max()) / L
+        if s.pointing:
+            along = np.einsum("ki,ki->k", data.pointing_axes, u[:, 0:3], out=self._n1)
+            np.multiply(u[:, 3], math.cos(data.pointing_max_rad), out=self._n2)
+            self._n2 -= along
+            v["pointing"] = float(self._n2.max()) / acc
+        for key in v:
+            if v[key] < 0.0:
+                v[key] = 0.0
+        return rep
+
 
 def check_solution(
     data: ProblemData,
@@ -52,47 +176,8 @@ def check_solution(
     *,
     tolerance: float = CHECK_TOLERANCE,
 ) -> CheckReport:
-    """Check states x (N+1, 7) [r m, v m/s, z] and controls u (N, 4) [tau, sigma m/s^2]."""
-    rep = CheckReport(tolerance=tolerance)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
-        rep.finite = False
-        return rep
-    sc = Scaling.for_problem(data)
-    L, V, Z, acc = sc.length_m, sc.speed_m_s, sc.z_unit, sc.accel_m_s2
-    s = data.structure
-    v = rep.violations
-    unit = np.array([L, L, L, V, V, V, Z])
-    pred = np.einsum("kij,kj->ki", disc.A, x[:-1]) + np.einsum("kij,kj->ki", disc.B, u) + disc.c
-    v["dynamics"] = float(np.max(np.abs(x[1:] - pred) / unit))
-    x0 = np.concatenate([data.r0_m, data.v0_m_s, [data.z0]])
-    v["initial_state"] = float(np.max(np.abs(x[0] - x0) / unit))
-    v["final_position"] = float(np.max(np.abs(x[-1, 0:3] - data.rf_m)) / L)
-    v["final_velocity"] = float(np.max(np.abs(x[-1, 3:6] - data.vf_m_s)) / V)
-    tau_norm = np.sqrt(np.einsum("ki,ki->k", u[:, 0:3], u[:, 0:3]))
-    v["thrust_cone"] = float(np.max(tau_norm - u[:, 3])) / acc
-    n = s.n_steps
-    if s.slack_node is SlackNode.START:
-        js, iz = np.arange(n), np.arange(n)
-    else:
-        js, iz = np.arange(n), np.arange(1, n + 1)
-    t = data.t_nodes_s()
-    z1, z2, mu1, mu2 = data.z_bounds(t[iz])
-    z = x[iz, 6]
-    sig = u[js, 3]
-    v["slack_lower"] = float(np.max(mu1 * (1.0 - (z - z1)) - sig)) / acc
-    v["slack_upper"] = float(np.max(sig - mu2 * (1.0 - (z - z2)))) / acc
-    if s.mass_bounds:
-        z1n, z2n, _, _ = data.z_bounds(t[1:])
-        v["mass_bounds"] = float(max(np.max(x[1:, 6] - z1n), np.max(z2n - x[1:, 6]))) / Z
-    if s.dry_mass_floor:
-        v["dry_mass"] = max(0.0, math.log(data.dry_mass_kg) - float(x[-1, 6])) / Z
-    if s.glide_slope:
-        d = x[1:, 0:3] - data.rf_m
-        horiz = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
-        v["glide_slope"] = float(np.max(horiz - d[:, 2] / math.tan(data.glide_slope_rad))) / L
-    if s.pointing:
-        along = np.einsum("ki,ki->k", data.pointing_axes, u[:, 0:3])
-        v["pointing"] = float(np.max(u[:, 3] * math.cos(data.pointing_max_rad) - along)) / acc
-    for key in list(v):
-        v[key] = max(0.0, v[key])
-    return rep
+    """Check states x (N+1, 7) [r m, v m/s, z] and controls u (N, 4) [tau, sigma m/s^2].
+
+    One-off form (builds a :class:`SolutionChecker`); the solver keeps its own checker.
+    """
+    return SolutionChecker(data.structure, tolerance=tolerance).check(data, disc, x, u)

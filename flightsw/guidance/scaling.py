@@ -57,6 +57,11 @@ class Scaling:
         return L, V, max(Z, 1e-6)
 
     @classmethod
+    def for_problem_shape(cls) -> Scaling:
+        """Unit placeholders (all 1) to be set by :meth:`update`; arrays allocated here."""
+        return cls(1.0, 1.0, 1.0, np.ones(7), np.zeros(7), np.ones(4))
+
+    @classmethod
     def for_problem(cls, data: ProblemData) -> Scaling:
         """Units from the problem's boundary conditions (all strictly positive)."""
         out = cls(1.0, 1.0, 1.0, np.zeros(7), np.zeros(7), np.zeros(4))

@@ -15,7 +15,7 @@ import numpy as np
 
 from flightsw.errors import ConfigError
 from flightsw.guidance.backends import Backend, make_backend
-from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, check_solution
+from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, SolutionChecker
 from flightsw.guidance.discretisation import NU, NX
 from flightsw.guidance.layout import ConicLayout
 from flightsw.guidance.model import ScaledModel
@@ -117,6 +117,7 @@ class GuidanceSolver:
         self._us = np.zeros((n, NU))
         self._x = np.zeros((n + 1, NX))
         self._u = np.zeros((n, NU))
+        self.checker = SolutionChecker(self.structure, tolerance=self.check_tolerance)
 
     @property
     def model(self) -> ScaledModel:
@@ -147,9 +148,7 @@ class GuidanceSolver:
             return out
         self.transcription.extract(res.x, self._xs, self._us)
         self.model.unscale(self._xs, self._us, self._x, self._u)
-        out.check = check_solution(
-            data, self.model.disc, self._x, self._u, tolerance=self.check_tolerance
-        )
+        out.check = self.checker.check(data, self.model.disc, self._x, self._u).copy()
         if not out.check.ok:
             # design.md: a solution is used only after the independent check; a failed one
             # is not returned at all (no cost, no trajectory), only the diagnosis
