@@ -374,3 +374,19 @@ def test_preallocated_checker_equals_the_plain_formulas(slack_node):
         bufs = (checker._pred.ctypes.data, checker._zb[0].ctypes.data, id(rep))
         addresses = addresses or bufs
         assert bufs == addresses  # same buffers, same report object
+
+
+def test_gravity_l_in_place_equals_the_plain_formula():
+    from flightsw.guidance.discretisation import gravity_point_mass
+    from flightsw.guidance.phases import gravity_L
+    from flightsw.mission.geometry import site_frame
+    from flightsw.mission.scenario import load_scenario
+
+    frame = site_frame(load_scenario())
+    r = np.random.default_rng(1).uniform(-5e3, 5e3, size=(7, 3))
+    ref = gravity_point_mass(4.9e12, r @ frame.R_LC + frame.r_site_C) @ frame.R_LC.T
+    out, work = np.zeros((7, 3)), (np.zeros((7, 3)), np.zeros(7))
+    got = gravity_L(frame, 4.9e12, r, out=out, work=work)
+    assert got is out
+    np.testing.assert_allclose(got, ref, rtol=1e-14)
+    np.testing.assert_allclose(gravity_L(frame, 4.9e12, r), ref, rtol=1e-14)

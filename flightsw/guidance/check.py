@@ -71,6 +71,7 @@ class SolutionChecker:
         self.report.violations.update(dict.fromkeys(names, 0.0))
         self._scaling = Scaling.for_problem_shape()
         self._unit = np.zeros(7)
+        self._unit_full = np.zeros((n, 7))  # broadcast ufuncs with out= buffer; copyto not
         self._x0 = np.zeros(7)
         self._pred = np.zeros((n, 7))
         self._tmp = np.zeros((n, 7))
@@ -108,7 +109,8 @@ class SolutionChecker:
         pred += disc.c
         np.subtract(x[1:], pred, out=tmp)
         np.abs(tmp, out=tmp)
-        tmp /= unit
+        np.copyto(self._unit_full, unit)
+        tmp /= self._unit_full
         v["dynamics"] = float(tmp.max())
         x0 = self._x0
         x0[0:3], x0[3:6], x0[6] = data.r0_m, data.v0_m_s, data.z0
@@ -127,11 +129,11 @@ class SolutionChecker:
         v["thrust_cone"] = float(tau_norm.max()) / acc
         # slack bounds (eq. 4.16) at the pairing of the structure
         t = data.t_nodes_s(out=self._t)
-        ti = np.take(t, self._iz, out=self._ti)
+        ti = np.take(t, self._iz, out=self._ti, mode="clip")
         z1, z2, mu1, mu2 = data.z_bounds(ti, out=self._zb)
         w = self._n2
         # mu1 (1 - (z - z1)) - sigma <= 0
-        np.take(x[:, 6], self._iz, out=w)
+        np.take(x[:, 6], self._iz, out=w, mode="clip")
         np.subtract(z1, w, out=z1)  # z1 - z
         z1 += 1.0
         z1 *= mu1

@@ -156,7 +156,7 @@ class CondensedTranscription:
         L.c[self.iu[:, 3]] = m.dts
         for r in range(6):
             src = self.Sr[r] if r < 3 else self.Sv[r - 3]
-            np.take(src.reshape(-1), self._last_flat, out=L.vals_A[self.sl_xf[r]])
+            np.take(src.reshape(-1), self._last_flat, out=L.vals_A[self.sl_xf[r]], mode="clip")
         L.b[:] = m.xfs - Xh[n, 0:6]
         # slack bounds: -(sigma_j0 + beta1 (Xh_i + Sz sigma)) <= -gamma1
         zi = Xh[self._slack_node, 6]
@@ -186,7 +186,7 @@ class CondensedTranscription:
         if self._has_glide:
             for comp, axis, scale in ((0, 2, -m.cot_glide), (1, 0, -1.0), (2, 1, -1.0)):
                 dst = L.vals_G[self.sl_glide[comp]]
-                np.take(self.Sr[axis].reshape(-1), self._glide_flat, out=dst)
+                np.take(self.Sr[axis].reshape(-1), self._glide_flat, out=dst, mode="clip")
                 dst *= scale
             rows = self.row_glide
             L.h[rows[:, 0]] = m.cot_glide * Xh[1:n, 2]

@@ -81,7 +81,9 @@ class _CscView:
         self.matrix.has_sorted_indices = True
 
     def refill(self, vals: Array) -> None:
-        np.take(vals, self.order, out=self.matrix.data)
+        # mode="clip": with the default mode="raise" numpy buffers out= (a temporary copy);
+        # the indices are valid by construction
+        np.take(vals, self.order, out=self.matrix.data, mode="clip")
 
 
 class ConicLayout:

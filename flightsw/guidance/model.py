@@ -78,6 +78,11 @@ class ScaledModel:
         self._x0 = np.zeros(NX)
         self._ratio_A = np.zeros((NX, NX))  # dx_j / dx_i
         self._ratio_B = np.zeros((NX, NU))  # du_j / dx_i
+        # full-size copies: numpy buffers broadcast ufuncs with out= (an (N)-sized temporary)
+        # but not np.copyto, so the small operands are spread once per refill into these
+        self._RA = np.zeros((n, NX, NX))
+        self._RB = np.zeros((n, NX, NU))
+        self._W7 = np.zeros((n, NX))
         self._ti = np.zeros(n)
         self._zb = tuple(np.zeros(n) for _ in range(4))  # z1, z2, mu1, mu2 at slack nodes
         self._zn = tuple(np.zeros(n) for _ in range(4))  # the same at nodes 1..N
@@ -95,14 +100,18 @@ class ScaledModel:
         dx, du, ox = sc.dx, sc.du, sc.ox
         d = self.disc
         np.divide(dx[None, :], dx[:, None], out=self._ratio_A)
-        np.multiply(d.A, self._ratio_A, out=self.Ahat)
+        np.copyto(self._RA, self._ratio_A)
+        np.multiply(d.A, self._RA, out=self.Ahat)
         np.divide(du[None, :], dx[:, None], out=self._ratio_B)
-        np.multiply(d.B, self._ratio_B, out=self.Bhat)
+        np.copyto(self._RB, self._ratio_B)
+        np.multiply(d.B, self._RB, out=self.Bhat)
         # chat = (A ox + c - ox) / dx
         np.einsum("kij,j->ki", d.A, ox, out=self.chat)
         self.chat += d.c
-        self.chat -= ox
-        self.chat /= dx
+        np.copyto(self._W7, ox)
+        self.chat -= self._W7
+        np.copyto(self._W7, dx)
+        self.chat /= self._W7
         x0 = self._x0
         x0[0:3], x0[3:6], x0[6] = data.r0_m, data.v0_m_s, data.z0
         np.subtract(x0, ox, out=self.x0s)
@@ -114,7 +123,7 @@ class ScaledModel:
 
         t = data.t_nodes_s(out=self._t)
         acc, Z, z0 = sc.accel_m_s2, sc.z_unit, data.z0
-        ti = np.take(t, self.slack_z, out=self._ti)
+        ti = np.take(t, self.slack_z, out=self._ti, mode="clip")
         z1, z2, mu1, mu2 = data.z_bounds(ti, out=self._zb)
         # beta = mu Z / ACC, gamma = mu (1 + z - z0) / ACC (eq. 4.16 in scaled units)
         np.multiply(mu1, Z / acc, out=self.beta1)

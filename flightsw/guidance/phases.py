@@ -20,7 +20,6 @@ import numpy as np
 
 from flightsw.attitude.frames import SiteFrame
 from flightsw.errors import ConfigError
-from flightsw.guidance.discretisation import gravity_point_mass
 from flightsw.guidance.iteration import IterationResult, PointingSchedule, solve_successive
 from flightsw.guidance.problem import (
     MAX_STEPS,
@@ -89,15 +88,22 @@ class PhaseProblem:
     config: PhaseGuidanceConfig
     frame: SiteFrame
 
+    def __post_init__(self) -> None:
+        n = self.structure.n_steps
+        self._work = (np.zeros((n, 3)), np.zeros(n))  # gravity_L / axes buffers
+
     def update(self, data: ProblemData, traj: Trajectory) -> None:
-        """New nominal from the last trajectory (positions at t_0..t_N-1)."""
+        """New nominal from the last trajectory (positions at t_0..t_N-1), in place."""
         r = traj.r_m[:-1]
         if self.structure.gravity is GravityModel.LTV:
             data.r_nominal_m[:] = r
             if self.structure.pointing:
-                data.pointing_axes[:] = r / np.linalg.norm(r, axis=1)[:, None]
+                w = self._work[1]
+                np.einsum("ij,ij->i", r, r, out=w)
+                np.sqrt(w, out=w)
+                np.divide(r, w[:, None], out=data.pointing_axes)
         else:
-            data.g_m_s2[:] = gravity_L(self.frame, data.mu_m3_s2, r)
+            gravity_L(self.frame, data.mu_m3_s2, r, out=data.g_m_s2, work=self._work)
             if self.structure.pointing:
                 sensor_pointing_axes(
                     r, math.radians(self.config.sensor_offset_deg), out=data.pointing_axes
@@ -129,10 +135,30 @@ class PhaseProblem:
         )
 
 
-def gravity_L(frame: SiteFrame, mu_m3_s2: float, r_L_m: Array) -> Array:
-    """Point-mass gravity at site-frame positions, expressed in L [m/s^2] (eq. 4.84)."""
-    r_C = np.asarray(r_L_m) @ frame.R_LC + frame.r_site_C  # R_LC^T r_L + r_site
-    return gravity_point_mass(mu_m3_s2, r_C) @ frame.R_LC.T
+def gravity_L(
+    frame: SiteFrame,
+    mu_m3_s2: float,
+    r_L_m: Array,
+    out: Array | None = None,
+    work: tuple[Array, Array] | None = None,
+) -> Array:
+    """Point-mass gravity at site-frame positions, expressed in L [m/s^2] (eq. 4.84).
+
+    ``r_L_m`` (n, 3) [m] in L; ``g_L = R_LC g_C(R_LC^T r_L + r_site_C)`` with the point mass
+    of eq. 4.75. ``out`` (n, 3) and ``work`` ((n, 3), (n,)) make it allocation-free.
+    """
+    r = np.asarray(r_L_m, dtype=float)
+    n = r.shape[0]
+    out = np.empty((n, 3)) if out is None else out
+    r_C, w = (np.empty((n, 3)), np.empty(n)) if work is None else work
+    np.matmul(r, frame.R_LC, out=r_C)  # rows: R_LC^T r_L
+    r_C += frame.r_site_C
+    np.einsum("ij,ij->i", r_C, r_C, out=w)
+    w **= 1.5
+    np.divide(-mu_m3_s2, w, out=w)
+    r_C *= w[:, None]  # g_C = -mu r_C / |r_C|^3
+    np.matmul(r_C, frame.R_LC.T, out=out)
+    return out
 
 
 def mbp_problem(

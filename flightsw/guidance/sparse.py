@@ -84,6 +84,12 @@ class SparseTranscription:
         self._has_glide = structure.glide_slope and n > 1
         L.freeze()
         self._write_constant_values()
+        # flat gather indices of the A_k / B_k structural entries, and a work row of N
+        k = np.arange(n)[:, None]
+        self._flat_A = (k * NX * NX + self._ar * NX + self._ac).ravel()
+        self._flat_B = (k * NX * NU + self._br * NU + self._bc).ravel()
+        self._row_dyn_flat = np.ascontiguousarray(self.row_dyn.ravel())
+        self._wn = np.zeros(n)
 
     def _write_constant_values(self) -> None:
         L = self.layout
@@ -107,32 +113,36 @@ class SparseTranscription:
         m = self.model
         m.fill(data)
         L, n = self.layout, self.structure.n_steps
+        wn = self._wn
         L.c[self.iu[:, 3]] = m.dts
         L.b[self.row_x0] = m.x0s
-        L.vals_A[self.sl_dyn_A] = -m.Ahat[:, self._ar, self._ac].ravel()
-        L.vals_A[self.sl_dyn_B] = -m.Bhat[:, self._br, self._bc].ravel()
-        L.b[self.row_dyn.ravel()] = m.chat.ravel()
+        # value slices are contiguous views of vals_A / vals_G: gather and negate in place
+        va = L.vals_A[self.sl_dyn_A]
+        np.take(m.Ahat.reshape(-1), self._flat_A, out=va, mode="clip")
+        np.negative(va, out=va)
+        vb = L.vals_A[self.sl_dyn_B]
+        np.take(m.Bhat.reshape(-1), self._flat_B, out=vb, mode="clip")
+        np.negative(vb, out=vb)
+        L.b[self._row_dyn_flat] = m.chat.reshape(-1)
         L.b[self.row_xf] = m.xfs
-        L.vals_G[self.sl_slo_z] = -m.beta1
-        L.h[self.row_slo] = -m.gamma1
+        np.negative(m.beta1, out=L.vals_G[self.sl_slo_z])
+        L.h[self.row_slo] = np.negative(m.gamma1, out=wn)
         L.vals_G[self.sl_shi_z] = m.beta2
         L.h[self.row_shi] = m.gamma2
         s = self.structure
         if s.mass_bounds:
             L.h[self.row_mhi] = m.zs_hi
-            L.h[self.row_mlo] = -m.zs_lo
+            L.h[self.row_mlo] = np.negative(m.zs_lo, out=wn)
         if s.dry_mass_floor:
             L.h[self.row_dry] = -m.zs_dry
         if s.pointing:
-            v = L.vals_G[self.sl_pt].reshape(n, NU)
-            v[:, 0:3] = -m.axes
+            v = L.vals_G[self.sl_pt].reshape(n, NU)  # a view
+            np.negative(m.axes, out=v[:, 0:3])
             v[:, 3] = m.cos_point
-            L.vals_G[self.sl_pt] = v.ravel()
             L.h[self.row_pt] = 0.0
         if self._has_glide:
-            g = L.vals_G[self.sl_glide].reshape(n - 1, 3)
+            g = L.vals_G[self.sl_glide].reshape(n - 1, 3)  # a view
             g[:, 0] = -m.cot_glide
-            L.vals_G[self.sl_glide] = g.ravel()
         L.commit()
 
     def extract(self, x: Array, xs_out: Array, us_out: Array) -> None:
