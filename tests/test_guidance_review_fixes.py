@@ -390,3 +390,21 @@ def test_gravity_l_in_place_equals_the_plain_formula():
     assert got is out
     np.testing.assert_allclose(got, ref, rtol=1e-14)
     np.testing.assert_allclose(gravity_L(frame, 4.9e12, r), ref, rtol=1e-14)
+
+
+def test_clarabel_time_limit_maps_to_time_and_ecos_refuses_one():
+    from flightsw.errors import ConfigError
+    from flightsw.guidance.solver import GuidanceSolver
+
+    st, data = _mars()
+    # a limit far below one interior-point iteration: Clarabel stops with MaxTime
+    res = GuidanceSolver(st, solver="clarabel", time_limit_s=1e-9).solve(data)
+    assert res.status is SolveStatus.TIME and res.raw_status == "MaxTime"
+    assert res.trajectory is None
+    ok = GuidanceSolver(st, solver="clarabel", time_limit_s=1e6).solve(data)
+    assert ok.status is SolveStatus.OK
+    with pytest.raises(ConfigError) as exc:
+        GuidanceSolver(st, solver="ecos", time_limit_s=1.0)
+    assert exc.value.key == "time_limit_s"
+    with pytest.raises(ConfigError):
+        GuidanceSolver(st, solver="clarabel", time_limit_s=-1.0)

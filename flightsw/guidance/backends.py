@@ -12,6 +12,7 @@ if its problem is parametrised that way; it must map its exit codes onto
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -67,7 +68,11 @@ _ECOS_STATUS = {
 
 
 class EcosBackend:
-    """ECOS (Domahidi et al. 2013) through its Python package, the thesis's solver."""
+    """ECOS (Domahidi et al. 2013) through its Python package, the thesis's solver.
+
+    ECOS has no time limit (only ``max_iters``): ``time_limit_s`` is refused, so it never
+    returns TIME.
+    """
 
     name = "ecos"
 
@@ -78,7 +83,14 @@ class EcosBackend:
         feastol: float = 1e-8,
         abstol: float = 1e-8,
         reltol: float = 1e-8,
+        time_limit_s: float | None = None,
     ) -> None:
+        if time_limit_s is not None:
+            raise ConfigError(
+                "ECOS has no time limit (only max_iters); allowed: none with ecos, or "
+                "--solver clarabel",
+                key="time_limit_s",
+            )
         self.options = {
             "max_iters": max_iters,
             "feastol": feastol,
@@ -119,13 +131,25 @@ class EcosBackend:
 
 
 class ClarabelBackend:
-    """Clarabel (interior point, homogeneous embedding) through its Python package."""
+    """Clarabel (interior point, homogeneous embedding) through its Python package.
+
+    ``time_limit_s`` [s] sets Clarabel's ``time_limit``; its ``MaxTime`` status is TIME.
+    """
 
     name = "clarabel"
 
-    def __init__(self, *, max_iter: int = 200, tol: float = 1e-8) -> None:
+    def __init__(
+        self, *, max_iter: int = 200, tol: float = 1e-8, time_limit_s: float | None = None
+    ) -> None:
+        if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
+            raise ConfigError(
+                f"time_limit_s = {time_limit_s!r}; allowed finite and > 0 s, or none",
+                key="time_limit_s",
+            )
         self.max_iter = max_iter
         self.tol = tol
+        #: Clarabel ``time_limit`` [s] per solve; its MaxTime status maps to TIME
+        self.time_limit_s = time_limit_s
         self._P = None
 
     def solve(self, transcription: HasLayout) -> BackendResult:
@@ -148,6 +172,8 @@ class ClarabelBackend:
         settings.tol_gap_abs = self.tol
         settings.tol_gap_rel = self.tol
         settings.tol_feas = self.tol
+        if self.time_limit_s is not None:
+            settings.time_limit = float(self.time_limit_s)
         t0 = time.perf_counter()
         solver = clarabel.DefaultSolver(self._P, L.c, M, bh, cones, settings)
         sol = solver.solve()

@@ -106,12 +106,16 @@ class GuidanceSolver:
     solver: str = "ecos"
     check_tolerance: float = CHECK_TOLERANCE
     backend: Backend | None = None
+    #: optional per-solve time limit [s] for the named backend (Clarabel only; ECOS has
+    #: none and refuses it). Ignored when ``backend`` is given ready-made.
+    time_limit_s: float | None = None
     transcription: Transcription = field(init=False)
 
     def __post_init__(self) -> None:
         self.transcription = make_transcription(self.structure, self.formulation)
         if self.backend is None:
-            self.backend = make_backend(self.solver)
+            opts = {} if self.time_limit_s is None else {"time_limit_s": self.time_limit_s}
+            self.backend = make_backend(self.solver, **opts)
         n = self.structure.n_steps
         self._xs = np.zeros((n + 1, NX))
         self._us = np.zeros((n, NU))
