@@ -408,3 +408,21 @@ def test_clarabel_time_limit_maps_to_time_and_ecos_refuses_one():
     assert exc.value.key == "time_limit_s"
     with pytest.raises(ConfigError):
         GuidanceSolver(st, solver="clarabel", time_limit_s=-1.0)
+
+
+def test_sensor_pointing_axes_in_place_equals_the_angle_form():
+    from flightsw.guidance.phases import sensor_pointing_axes
+
+    rng = np.random.default_rng(0)
+    r = rng.normal(size=(40, 3)) * 1000.0
+    r[3, :2] = 0.0  # directly above the site: azimuth 0
+    r[4] = (0.0, 0.0, -5.0)
+    out, work = np.zeros((40, 3)), np.zeros((40, 3))
+    for gamma in (0.0, 0.3, 1.2):
+        rho = np.hypot(r[:, 0], r[:, 1])
+        el = np.arctan2(r[:, 2], rho) - gamma
+        az = np.arctan2(r[:, 1], r[:, 0])
+        ref = np.c_[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+        got = sensor_pointing_axes(r, gamma, out=out, work=work)
+        assert got is out
+        np.testing.assert_allclose(got, ref, atol=1e-14)

@@ -59,22 +59,46 @@ def _steps(tf_s: float, dt_s: float, key: str) -> int:
     return k
 
 
-def sensor_pointing_axes(r_L_m: Array, gamma_rad: float, out: Array | None = None) -> Array:
+def sensor_pointing_axes(
+    r_L_m: Array, gamma_rad: float, out: Array | None = None, work: Array | None = None
+) -> Array:
     """Thrust axes n_k that point the landing sensor at the site (eq. 4.73).
 
     ``n = R_z(-tau) R_y(-gamma) R_z(tau) r_hat`` with r_hat the unit line of sight from the
     site to the spacecraft (L frame), tau its azimuth and R_z, R_y the frame rotations of
     the thesis's convention (eq. 3.7). Worked out, n keeps the azimuth of r_hat and has
-    elevation ``el - gamma``. Directly above the site the azimuth is taken as 0.
+    elevation ``el - gamma``: with ``cos el = rho/|r|``, ``sin el = r_z/|r|`` (rho the
+    horizontal distance), ``n_xy = cos(el - gamma) r_xy/rho``, ``n_z = sin(el - gamma)``.
+    Directly above the site the azimuth is taken as 0. ``r_L_m`` (n, 3) [m]; ``out`` (n, 3)
+    and ``work`` (n, 3) make it allocation-free (``out`` must not alias ``r_L_m``).
     """
     r = np.asarray(r_L_m, dtype=float)
-    out = np.empty_like(r) if out is None else out
-    rho = np.hypot(r[:, 0], r[:, 1])
-    el = np.arctan2(r[:, 2], rho) - gamma_rad
-    az = np.arctan2(r[:, 1], r[:, 0])
-    out[:, 0] = np.cos(el) * np.cos(az)
-    out[:, 1] = np.cos(el) * np.sin(az)
-    out[:, 2] = np.sin(el)
+    n = r.shape[0]
+    out = np.empty((n, 3)) if out is None else out
+    w = np.empty((n, 3)) if work is None else work
+    rho, rn, tmp = w[:, 0], w[:, 1], w[:, 2]
+    cg, sg = math.cos(gamma_rad), math.sin(gamma_rad)
+    np.hypot(r[:, 0], r[:, 1], out=rho)
+    np.hypot(rho, r[:, 2], out=rn)
+    # n_z = sin(el - gamma) = (r_z cos g - rho sin g) / |r|
+    np.multiply(r[:, 2], cg, out=out[:, 2])
+    np.multiply(rho, sg, out=tmp)
+    out[:, 2] -= tmp
+    out[:, 2] /= rn
+    # cos(el - gamma) = (rho cos g + r_z sin g) / |r|, times (cos az, sin az) = r_xy / rho
+    np.multiply(rho, cg, out=tmp)
+    np.multiply(r[:, 2], sg, out=out[:, 0])
+    tmp += out[:, 0]
+    tmp /= rn
+    np.copyto(out[:, 0], r[:, 0])
+    if rho.min() == 0.0:  # rare: azimuth 0 directly above (cos az = 1, sin az = 0)
+        above = rho == 0.0
+        np.copyto(out[:, 0], 1.0, where=above)
+        np.copyto(rho, 1.0, where=above)
+    out[:, 0] /= rho
+    out[:, 0] *= tmp
+    np.divide(r[:, 1], rho, out=out[:, 1])
+    out[:, 1] *= tmp
     return out
 
 
@@ -106,7 +130,10 @@ class PhaseProblem:
             gravity_L(self.frame, data.mu_m3_s2, r, out=data.g_m_s2, work=self._work)
             if self.structure.pointing:
                 sensor_pointing_axes(
-                    r, math.radians(self.config.sensor_offset_deg), out=data.pointing_axes
+                    r,
+                    math.radians(self.config.sensor_offset_deg),
+                    out=data.pointing_axes,
+                    work=self._work[0],
                 )
 
     def schedule(self) -> PointingSchedule | None:
@@ -152,11 +179,13 @@ def gravity_L(
     out = np.empty((n, 3)) if out is None else out
     r_C, w = (np.empty((n, 3)), np.empty(n)) if work is None else work
     np.matmul(r, frame.R_LC, out=r_C)  # rows: R_LC^T r_L
-    r_C += frame.r_site_C
+    for i in range(3):  # per column: no buffered broadcast temporaries
+        r_C[:, i] += float(frame.r_site_C[i])
     np.einsum("ij,ij->i", r_C, r_C, out=w)
     w **= 1.5
     np.divide(-mu_m3_s2, w, out=w)
-    r_C *= w[:, None]  # g_C = -mu r_C / |r_C|^3
+    for i in range(3):
+        r_C[:, i] *= w  # g_C = -mu r_C / |r_C|^3
     np.matmul(r_C, frame.R_LC.T, out=out)
     return out
 
