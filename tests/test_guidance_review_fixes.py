@@ -426,3 +426,12 @@ def test_sensor_pointing_axes_in_place_equals_the_angle_form():
         got = sensor_pointing_axes(r, gamma, out=out, work=work)
         assert got is out
         np.testing.assert_allclose(got, ref, atol=1e-14)
+
+
+def test_bench_table_flags_an_unconverged_case(capsys):
+    from flightsw.guidance.bench import print_table
+
+    row = {"phase": "ap", "dt_s": 1.0, "formulation": "sparse", "solver": "ecos"}
+    row.update(status="ok", passes=10, converged=False, n_steps=52, solve_s=0.1)
+    print_table([row], 30.0)
+    assert "NOT converged after 10 passes" in capsys.readouterr().out

@@ -201,6 +201,11 @@ def print_table(rows: list[dict[str, Any]], max_seconds: float) -> None:
             f"{_fmt(r.get('thesis_mb'), '>8d')}"
         )
     for r in rows:
+        if r.get("converged") is False and r.get("status") in ("ok", "ok_inaccurate"):
+            print(
+                f"note: {r['phase']} dt={r['dt_s']:g} {r['formulation']}/{r['solver']}: "
+                f"NOT converged after {r.get('passes')} passes (max_passes)"
+            )
         if r.get("note"):
             print(
                 f"note: {r['phase']} dt={r['dt_s']:g} {r['formulation']}/{r['solver']}: {r['note']}"
