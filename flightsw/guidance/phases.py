@@ -19,9 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightsw.attitude.frames import SiteFrame
-from flightsw.guidance.discretisation import gravity_point_mass
+from flightsw.errors import ConfigError
 from flightsw.guidance.iteration import IterationResult, PointingSchedule, solve_successive
-from flightsw.guidance.problem import Array, GravityModel, ProblemData, ProblemStructure
+from flightsw.guidance.problem import (
+    MAX_STEPS,
+    Array,
+    GravityModel,
+    ProblemData,
+    ProblemStructure,
+)
 from flightsw.guidance.solver import GuidanceSolver, Trajectory
 from flightsw.guidance.status import SolveStatus
 from flightsw.mission.geometry import gate_state_I, pdi_state_I, site_frame
@@ -29,44 +35,71 @@ from flightsw.mission.scenario import PhaseGuidanceConfig, Scenario
 from flightsw.vehicle.engine import EngineLimits
 
 
-def _steps(tf_s: float, dt_s: float) -> int:
-    return round(tf_s / dt_s)
+def _steps(tf_s: float, dt_s: float, key: str) -> int:
+    """N = tf/dt; raises ConfigError (naming ``key``) unless dt divides tf exactly.
+
+    ``dt`` is never silently changed: 5.1 s over a 660 s phase is refused, not flown as
+    660/129 s. The message lists the allowed neighbours tf/k.
+    """
+    if not (math.isfinite(dt_s) and dt_s > 0.0):
+        raise ConfigError(f"dt = {dt_s!r} s; allowed finite and > 0", key=key)
+    n = tf_s / dt_s
+    k = round(n)
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        lo, hi = max(1, math.floor(n)), max(1, math.ceil(n))
+        near = sorted({tf_s / lo, tf_s / hi}, reverse=True)
+        raise ConfigError(
+            f"dt = {dt_s:g} s does not divide the phase duration tf = {tf_s:g} s into whole "
+            f"steps; allowed tf/k for an integer k in [1, {MAX_STEPS}], e.g. "
+            + " or ".join(f"{v:.6g} s" for v in near),
+            key=key,
+        )
+    if k > MAX_STEPS:
+        raise ConfigError(f"tf/dt = {k} steps; allowed at most {MAX_STEPS}", key=key)
+    return k
 
 
-def sensor_pointing_axes(r_L_m: Array, gamma_rad: float, out: Array | None = None) -> Array:
+def sensor_pointing_axes(
+    r_L_m: Array, gamma_rad: float, out: Array | None = None, work: Array | None = None
+) -> Array:
     """Thrust axes n_k that point the landing sensor at the site (eq. 4.73).
 
     ``n = R_z(-tau) R_y(-gamma) R_z(tau) r_hat`` with r_hat the unit line of sight from the
     site to the spacecraft (L frame), tau its azimuth and R_z, R_y the frame rotations of
     the thesis's convention (eq. 3.7). Worked out, n keeps the azimuth of r_hat and has
-    elevation ``el - gamma``. Directly above the site the azimuth is taken as 0.
+    elevation ``el - gamma``: with ``cos el = rho/|r|``, ``sin el = r_z/|r|`` (rho the
+    horizontal distance), ``n_xy = cos(el - gamma) r_xy/rho``, ``n_z = sin(el - gamma)``.
+    Directly above the site the azimuth is taken as 0. ``r_L_m`` (n, 3) [m]; ``out`` (n, 3)
+    and ``work`` (n, 3) make it allocation-free (``out`` must not alias ``r_L_m``).
     """
     r = np.asarray(r_L_m, dtype=float)
-    out = np.empty_like(r) if out is None else out
-    rho = np.hypot(r[:, 0], r[:, 1])
-    el = np.arctan2(r[:, 2], rho) - gamma_rad
-    az = np.arctan2(r[:, 1], r[:, 0])
-    out[:, 0] = np.cos(el) * np.cos(az)
-    out[:, 1] = np.cos(el) * np.sin(az)
-    out[:, 2] = np.sin(el)
+    n = r.shape[0]
+    out = np.empty((n, 3)) if out is None else out
+    w = np.empty((n, 3)) if work is None else work
+    rho, rn, tmp = w[:, 0], w[:, 1], w[:, 2]
+    cg, sg = math.cos(gamma_rad), math.sin(gamma_rad)
+    np.hypot(r[:, 0], r[:, 1], out=rho)
+    np.hypot(rho, r[:, 2], out=rn)
+    # n_z = sin(el - gamma) = (r_z cos g - rho sin g) / |r|
+    np.multiply(r[:, 2], cg, out=out[:, 2])
+    np.multiply(rho, sg, out=tmp)
+    out[:, 2] -= tmp
+    out[:, 2] /= rn
+    # cos(el - gamma) = (rho cos g + r_z sin g) / |r|, times (cos az, sin az) = r_xy / rho
+    np.multiply(rho, cg, out=tmp)
+    np.multiply(r[:, 2], sg, out=out[:, 0])
+    tmp += out[:, 0]
+    tmp /= rn
+    np.copyto(out[:, 0], r[:, 0])
+    if rho.min() == 0.0:  # rare: azimuth 0 directly above (cos az = 1, sin az = 0)
+        above = rho == 0.0
+        np.copyto(out[:, 0], 1.0, where=above)
+        np.copyto(rho, 1.0, where=above)
+    out[:, 0] /= rho
+    out[:, 0] *= tmp
+    np.divide(r[:, 1], rho, out=out[:, 1])
+    out[:, 1] *= tmp
     return out
-
-
-def _rz(angle: float) -> Array:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(angle: float) -> Array:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
-def sensor_axis_by_rotations(r_L_m: Array, gamma_rad: float) -> Array:
-    """Eq. 4.73 literally for one position (tests compare it with the closed form)."""
-    r = np.asarray(r_L_m, dtype=float)
-    tau = math.atan2(r[1], r[0])
-    return _rz(-tau) @ _ry(-gamma_rad) @ _rz(tau) @ (r / np.linalg.norm(r))
 
 
 @dataclass
@@ -79,18 +112,28 @@ class PhaseProblem:
     config: PhaseGuidanceConfig
     frame: SiteFrame
 
+    def __post_init__(self) -> None:
+        n = self.structure.n_steps
+        self._work = (np.zeros((n, 3)), np.zeros(n))  # gravity_L / axes buffers
+
     def update(self, data: ProblemData, traj: Trajectory) -> None:
-        """New nominal from the last trajectory (positions at t_0..t_N-1)."""
+        """New nominal from the last trajectory (positions at t_0..t_N-1), in place."""
         r = traj.r_m[:-1]
         if self.structure.gravity is GravityModel.LTV:
             data.r_nominal_m[:] = r
             if self.structure.pointing:
-                data.pointing_axes[:] = r / np.linalg.norm(r, axis=1)[:, None]
+                w = self._work[1]
+                np.einsum("ij,ij->i", r, r, out=w)
+                np.sqrt(w, out=w)
+                np.divide(r, w[:, None], out=data.pointing_axes)
         else:
-            data.g_m_s2[:] = gravity_L(self.frame, data.mu_m3_s2, r)
+            gravity_L(self.frame, data.mu_m3_s2, r, out=data.g_m_s2, work=self._work)
             if self.structure.pointing:
                 sensor_pointing_axes(
-                    r, math.radians(self.config.sensor_offset_deg), out=data.pointing_axes
+                    r,
+                    math.radians(self.config.sensor_offset_deg),
+                    out=data.pointing_axes,
+                    work=self._work[0],
                 )
 
     def schedule(self) -> PointingSchedule | None:
@@ -119,22 +162,55 @@ class PhaseProblem:
         )
 
 
-def gravity_L(frame: SiteFrame, mu_m3_s2: float, r_L_m: Array) -> Array:
-    """Point-mass gravity at site-frame positions, expressed in L [m/s^2] (eq. 4.84)."""
-    r_C = np.asarray(r_L_m) @ frame.R_LC + frame.r_site_C  # R_LC^T r_L + r_site
-    return gravity_point_mass(mu_m3_s2, r_C) @ frame.R_LC.T
+def gravity_L(
+    frame: SiteFrame,
+    mu_m3_s2: float,
+    r_L_m: Array,
+    out: Array | None = None,
+    work: tuple[Array, Array] | None = None,
+) -> Array:
+    """Point-mass gravity at site-frame positions, expressed in L [m/s^2] (eq. 4.84).
+
+    ``r_L_m`` (n, 3) [m] in L; ``g_L = R_LC g_C(R_LC^T r_L + r_site_C)`` with the point mass
+    of eq. 4.75. ``out`` (n, 3) and ``work`` ((n, 3), (n,)) make it allocation-free.
+    """
+    r = np.asarray(r_L_m, dtype=float)
+    n = r.shape[0]
+    out = np.empty((n, 3)) if out is None else out
+    r_C, w = (np.empty((n, 3)), np.empty(n)) if work is None else work
+    np.matmul(r, frame.R_LC, out=r_C)  # rows: R_LC^T r_L
+    for i in range(3):  # per column: no buffered broadcast temporaries
+        r_C[:, i] += float(frame.r_site_C[i])
+    np.einsum("ij,ij->i", r_C, r_C, out=w)
+    w **= 1.5
+    np.divide(-mu_m3_s2, w, out=w)
+    for i in range(3):
+        r_C[:, i] *= w  # g_C = -mu r_C / |r_C|^3
+    np.matmul(r_C, frame.R_LC.T, out=out)
+    return out
 
 
 def mbp_problem(
-    sc: Scenario, *, dt_s: float | None = None, taylor_order: int | None = None
+    sc: Scenario,
+    *,
+    dt_s: float | None = None,
+    taylor_order: int | None = None,
+    rotation: bool | None = None,
 ) -> PhaseProblem:
-    """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target."""
+    """The MBP (PDI -> AG) in frame I with the LTV model and the lunar-rotation target.
+
+    ``dt_s`` [s] overrides ``guidance.mbp.dt_s`` (must divide the phase: ConfigError with
+    key ``guidance.mbp.dt_s`` otherwise); ``rotation`` overrides ``sc.truth.rotation``:
+    with rotation the target is where the AG (fixed in L) is at t_f, with its inertial
+    velocity (ch. 6, Lunar Rotation); without, the AG of a non-rotating Moon.
+    """
     cfg = sc.guidance.mbp
     dt = cfg.dt_s if dt_s is None else dt_s
     tf = sc.approach_gate.time_of_flight_s
     order = cfg.taylor_order if taylor_order is None else taylor_order
+    rot = sc.truth.rotation if rotation is None else bool(rotation)
     st = ProblemStructure(
-        n_steps=_steps(tf, dt),
+        n_steps=_steps(tf, dt, "guidance.mbp.dt_s"),
         gravity=GravityModel.LTV,
         glide_slope=False,
         pointing=cfg.pointing_max_deg is not None,
@@ -143,7 +219,7 @@ def mbp_problem(
     )
     eng = EngineLimits.from_config(sc.vehicle.engine)
     r0, v0 = pdi_state_I(sc)
-    rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=True)
+    rf, vf = gate_state_I(sc, sc.approach_gate, tf, rotation=rot)
     data = ProblemData(
         st,
         dt_s=tf / st.n_steps,
@@ -162,16 +238,20 @@ def mbp_problem(
         pointing_axes=r0 / np.linalg.norm(r0),
         frame="I",
     )
-    return PhaseProblem("mbp", st, data, cfg, site_frame(sc))
+    return PhaseProblem("mbp", st, data, cfg, site_frame(sc, rotation=rot))
 
 
 def ap_problem(sc: Scenario, m0_kg: float, *, dt_s: float | None = None) -> PhaseProblem:
-    """The AP (AG -> TG) in frame L with time-variant g, glide slope and sensor pointing."""
+    """The AP (AG -> TG) in frame L with time-variant g, glide slope and sensor pointing.
+
+    ``m0_kg`` initial (AG) mass [kg]; ``dt_s`` [s] overrides ``guidance.ap.dt_s`` (must
+    divide the phase: ConfigError with key ``guidance.ap.dt_s`` otherwise).
+    """
     cfg = sc.guidance.ap
     dt = cfg.dt_s if dt_s is None else dt_s
     tf = sc.terminal_gate.time_of_flight_s
     st = ProblemStructure(
-        n_steps=_steps(tf, dt),
+        n_steps=_steps(tf, dt, "guidance.ap.dt_s"),
         gravity=GravityModel.TIME_VARIANT,
         glide_slope=cfg.glide_slope_deg is not None,
         pointing=cfg.pointing_max_deg is not None,

@@ -15,7 +15,7 @@ import numpy as np
 
 from flightsw.errors import ConfigError
 from flightsw.guidance.backends import Backend, make_backend
-from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, check_solution
+from flightsw.guidance.check import CHECK_TOLERANCE, CheckReport, SolutionChecker
 from flightsw.guidance.discretisation import NU, NX
 from flightsw.guidance.layout import ConicLayout
 from flightsw.guidance.model import ScaledModel
@@ -80,7 +80,12 @@ class Trajectory:
 
 @dataclass
 class PassResult:
-    """Result of one solve: status, cost (delta-v [m/s]), solver diagnostics, check."""
+    """Result of one solve: status, cost (delta-v [m/s]), solver diagnostics, check.
+
+    ``cost_m_s`` and ``trajectory`` are set only when the status is usable *and* the
+    independent check passed; otherwise they are NaN / None and ``message`` says why
+    (``check`` keeps the failed report).
+    """
 
     status: SolveStatus
     cost_m_s: float = math.nan
@@ -101,17 +106,22 @@ class GuidanceSolver:
     solver: str = "ecos"
     check_tolerance: float = CHECK_TOLERANCE
     backend: Backend | None = None
+    #: optional per-solve time limit [s] for the named backend (Clarabel only; ECOS has
+    #: none and refuses it). Ignored when ``backend`` is given ready-made.
+    time_limit_s: float | None = None
     transcription: Transcription = field(init=False)
 
     def __post_init__(self) -> None:
         self.transcription = make_transcription(self.structure, self.formulation)
         if self.backend is None:
-            self.backend = make_backend(self.solver)
+            opts = {} if self.time_limit_s is None else {"time_limit_s": self.time_limit_s}
+            self.backend = make_backend(self.solver, **opts)
         n = self.structure.n_steps
         self._xs = np.zeros((n + 1, NX))
         self._us = np.zeros((n, NU))
         self._x = np.zeros((n + 1, NX))
         self._u = np.zeros((n, NU))
+        self.checker = SolutionChecker(self.structure, tolerance=self.check_tolerance)
 
     @property
     def model(self) -> ScaledModel:
@@ -142,15 +152,16 @@ class GuidanceSolver:
             return out
         self.transcription.extract(res.x, self._xs, self._us)
         self.model.unscale(self._xs, self._us, self._x, self._u)
-        out.check = check_solution(
-            data, self.model.disc, self._x, self._u, tolerance=self.check_tolerance
-        )
+        out.check = self.checker.check(data, self.model.disc, self._x, self._u).copy()
         if not out.check.ok:
+            # design.md: a solution is used only after the independent check; a failed one
+            # is not returned at all (no cost, no trajectory), only the diagnosis
             name, val = out.check.worst
             out.status = SolveStatus.NUMERIC
             out.message = (
                 f"solver reported {res.raw_status} but the check failed: {name} = {val:.3g}"
             )
+            return out
         out.cost_m_s = data.dt_s * float(np.sum(self._u[:, 3]))
         out.trajectory = self._trajectory(data)
         return out
