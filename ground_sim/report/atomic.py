@@ -1,46 +1,41 @@
-"""Atomic file output: write a temporary file in the target directory, then
-``os.replace`` it over the destination (design.md: outputs written atomically), so a
-reader never sees a half-written file."""
+"""Atomic report output (design.md: outputs written atomically).
+
+Thin ground-side wrappers over :mod:`flightsw.io_atomic` (the one implementation:
+temporary file in the target directory, fsync, ``os.replace``) that also create missing
+parent directories, as a report directory usually is new.
+"""
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+from flightsw.io_atomic import atomic_write, atomic_write_text, savefig_atomic
+
+
+def _parent(path: str | Path) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    return p
+
 
 def write_atomic(path: str | Path, writer: Callable[[IO], None], *, binary: bool = False) -> Path:
     """Call ``writer(file)`` on a temporary file next to ``path`` and rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
-            writer(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
+    return atomic_write(_parent(path), writer, binary=binary)
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
-    return write_atomic(path, lambda f: f.write(text))
+    """Write UTF-8 ``text`` atomically."""
+    return atomic_write_text(_parent(path), text)
 
 
 def write_json_atomic(path: str | Path, obj: Any) -> Path:
+    """Write ``obj`` as indented JSON (NaN refused) atomically."""
     return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
-def save_figure_atomic(fig, path: str | Path, **kwargs: Any) -> Path:
-    """``fig.savefig`` through :func:`write_atomic` (PNG)."""
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    return write_atomic(path, lambda f: fig.savefig(f, format=fmt, **kwargs), binary=True)
+def save_figure_atomic(fig: Any, path: str | Path, **kwargs: Any) -> Path:
+    """``fig.savefig`` atomically (format from the suffix)."""
+    return savefig_atomic(fig, _parent(path), **kwargs)
