@@ -91,7 +91,8 @@ class GuidancePhase:
 #: ``passes``: successive solves (4.2.2/4.2.3); ``iterations``: solver iterations summed;
 #: ``solve_time_s``: solver-reported time summed over the passes [s]; ``wall_time_s``: the
 #: whole phase solve incl. data refill and checks [s]; ``cost_m_s``: delta-V of the plan
-#: [m/s]; ``propellant_kg``: planned propellant [kg]; ``used``: the plan was flown.
+#: [m/s]; ``propellant_kg``: planned propellant [kg]; ``used``: the plan was flown;
+#: ``converged``: the successive passes met the cost tolerance (4.2.3) before the cap.
 GUIDANCE_LOG_DTYPE = np.dtype(
     [
         ("phase", "<u4"),
@@ -104,6 +105,7 @@ GUIDANCE_LOG_DTYPE = np.dtype(
         ("cost_m_s", "<f8"),
         ("propellant_kg", "<f8"),
         ("used", "<u4"),
+        ("converged", "<u4"),
     ],
     align=True,
 )
@@ -334,6 +336,7 @@ class FlightSoftware:
         row["cost_m_s"] = res.final.cost_m_s
         row["propellant_kg"] = traj.fuel_kg if traj is not None else math.nan
         row["used"] = 0
+        row["converged"] = 1 if res.converged else 0
         self.guidance_count += 1
         self.results[phase] = res
         return i
@@ -532,6 +535,7 @@ class FlightSoftware:
                     "cost_m_s": _finite_or_none(row["cost_m_s"]),
                     "propellant_kg": _finite_or_none(row["propellant_kg"]),
                     "used": bool(row["used"]),
+                    "converged": bool(row["converged"]),
                 }
             )
         return out

@@ -53,8 +53,9 @@ def test_fly_json_contract_and_output_files(tmp_path: Path) -> None:
     g = s["guidance_solves"]
     assert [x["phase"] for x in g] == ["mbp", "ap_nominal"]
     for x in g:
-        assert {"phase", "status", "passes", "solve_time_s"} <= set(x)
+        assert {"phase", "status", "passes", "solve_time_s", "converged"} <= set(x)
         assert x["status"] == "ok"
+        assert x["converged"] is True  # the reference MBP and AP meet their cost tolerance
     assert "fly" not in p.stderr  # --json: no progress bar
     # outputs: present, parseable, no temporary files left behind
     names = {f.name for f in out.iterdir()}

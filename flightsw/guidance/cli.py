@@ -271,7 +271,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     rows = run_bench(
         scenario=args.scenario,
         formulations=FORMULATIONS if args.formulation == "all" else (args.formulation,),
-        solvers=backend_names() if args.solver == "all" else (args.solver,),
+        # "all" means the Python-level backends; generated C solvers need a build per dt
+        # and have their own table (``pinpoint bench codegen``)
+        solvers=tuple(n for n in backend_names() if not n.startswith("generated-"))
+        if args.solver == "all"
+        else (args.solver,),
         phases=("mbp", "ap") if args.phase == "all" else (args.phase,),
         mbp_dts=parse_dts(args.mbp_dt, "--mbp-dt"),
         ap_dts=parse_dts(args.ap_dt, "--ap-dt"),
