@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from flightsw.cli import command_group
 from flightsw.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -28,22 +29,6 @@ if TYPE_CHECKING:
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 PHASES = ("standalone", "mbp", "ap")
-
-
-def _group(
-    sub: argparse._SubParsersAction, name: str, help_text: str
-) -> argparse._SubParsersAction:
-    """The sub-command group ``name`` (created once, shared with other packages)."""
-    parser = sub.choices.get(name)
-    if parser is None:
-        parser = sub.add_parser(name, help=help_text)
-        inner = parser.add_subparsers(dest=f"{name}_command", metavar="ACTION")
-        inner.required = True
-        return inner
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            return action
-    raise RuntimeError(f"command {name!r} exists without sub-commands")
 
 
 def _build_on_demand(structure: ProblemStructure, solver: str) -> Path:
@@ -66,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         pass
     from codegen.build import SOLVERS
 
-    g = _group(sub, "codegen", "generated C solvers (cvxpygen: ECOS, QOCO)")
+    g = command_group(sub, "codegen", "generated C solvers (cvxpygen: ECOS, QOCO)")
     b = g.add_parser("build", help="generate and compile (or reuse) a guidance solver")
     b.add_argument(
         "file",
@@ -84,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
 
-    bench = _group(sub, "bench", "timing and memory benchmarks")
+    bench = command_group(sub, "bench", "timing and memory benchmarks")
     bc = bench.add_parser("codegen", help="generated vs Python-level solvers per dt")
     bc.add_argument("--scenario", default=None, help="scenario TOML (default: reference)")
     bc.add_argument("--mbp-dt", default="5,1", help="MBP node spacings [s]")

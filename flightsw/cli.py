@@ -30,6 +30,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     commands.register(subparsers)
 
 
+def command_group(
+    sub: argparse._SubParsersAction, name: str, help_text: str
+) -> argparse._SubParsersAction:
+    """The sub-command group ``pinpoint NAME ...``, created once and shared: several
+    packages add actions to one group (``bench guidance``, ``bench truth``, ...)."""
+    parser = sub.choices.get(name)
+    if parser is None:
+        parser = sub.add_parser(name, help=help_text)
+        inner = parser.add_subparsers(dest=f"{name}_command", metavar="ACTION")
+        inner.required = True
+        return inner
+    for action in parser._actions:  # argparse has no public accessor
+        if isinstance(action, argparse._SubParsersAction):
+            return action
+    raise RuntimeError(f"command {name!r} exists without sub-commands")
+
+
 def _load_registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     registrars: list[Callable[[argparse._SubParsersAction], None]] = []
     seen: set[str] = set()

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from flightsw.cli import command_group
 from flightsw.errors import ConfigError
 
 
@@ -46,13 +47,6 @@ def _degree(text: str, key: str = "--degree") -> int:
     return n
 
 
-def _subparsers_of(parser: argparse.ArgumentParser) -> argparse._SubParsersAction | None:
-    for action in parser._actions:  # argparse has no public accessor
-        if isinstance(action, argparse._SubParsersAction):
-            return action
-    return None
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``gravity accel``, ``gravity map`` and ``bench truth`` to the ``pinpoint`` parser."""
     g = sub.add_parser("gravity", help="lunar gravity model (GRAIL GRGM1200A, eqs. 3.23-3.26)")
@@ -76,13 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--scenario", default=None, help="scenario TOML for GM and radii")
     m.set_defaults(func=cmd_gravity_map)
 
-    bench = sub.choices.get("bench") if hasattr(sub, "choices") else None
-    if bench is None:
-        bench = sub.add_parser("bench", help="benchmarks")
-    bsub = _subparsers_of(bench)
-    if bsub is None:
-        bsub = bench.add_subparsers(dest="bench_command", metavar="WHAT")
-        bsub.required = True
+    bsub = command_group(sub, "bench", "timing and memory benchmarks")
     t = bsub.add_parser("truth", help="truth-model speed: gravity us/eval, seconds per flight")
     t.add_argument("--scenario", default=None, help="scenario TOML (default: reference)")
     t.add_argument("--duration", default="712", help="flight seconds to propagate (default 712)")

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from flightsw.cli import command_group
 from flightsw.errors import ConfigError
 from flightsw.guidance.backends import backend_names
 from flightsw.guidance.iteration import IterationResult
@@ -30,25 +31,9 @@ from flightsw.guidance.status import SolveStatus
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
 
 
-def _group(
-    sub: argparse._SubParsersAction, name: str, help_text: str
-) -> argparse._SubParsersAction:
-    """The sub-command group ``name`` (created once, shared if another package made it)."""
-    parser = sub.choices.get(name)
-    if parser is None:
-        parser = sub.add_parser(name, help=help_text)
-        inner = parser.add_subparsers(dest=f"{name}_command", metavar="ACTION")
-        inner.required = True
-        return inner
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            return action
-    raise RuntimeError(f"command {name!r} exists without sub-commands")
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``guidance solve`` and ``bench guidance`` to the ``pinpoint`` parser."""
-    g = _group(sub, "guidance", "convex guidance (thesis ch. 4-6)")
+    g = command_group(sub, "guidance", "convex guidance (thesis ch. 4-6)")
     p = g.add_parser("solve", help="solve a standalone problem or a scenario's MBP and AP")
     p.add_argument("file", help="TOML: a [guidance] problem table, or a mission scenario")
     p.add_argument("--formulation", choices=FORMULATIONS, default="sparse")
@@ -57,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="DIR", default=None, help="write PNG figures (Figs. 5.2/5.4)")
     p.set_defaults(func=cmd_solve)
 
-    b = _group(sub, "bench", "timing and memory benchmarks")
+    b = command_group(sub, "bench", "timing and memory benchmarks")
     bp = b.add_parser("guidance", help="solve time and peak memory per dt (Tables 6.1/6.2)")
     bp.add_argument("--scenario", default=None, help="scenario TOML (default: reference)")
     bp.add_argument("--formulation", choices=(*FORMULATIONS, "all"), default="all")
