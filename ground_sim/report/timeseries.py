@@ -19,7 +19,7 @@ from ground_sim.report.atomic import write_atomic, write_json_atomic
 
 #: name -> (unit, description)
 COLUMNS: dict[str, tuple[str, str]] = {
-    "t_s": ("s", "time since PDI (tick / 150 Hz)"),
+    "t_s": ("s", "time since PDI (tick / flight tick rate)"),
     "mode": ("-", "flight mode: 0 IDLE, 1 MBP, 2 AP, 3 DESCENT, 4 TOUCHDOWN, 5 SAFE"),
     "r_L_x_m": ("m", "true position in L, x (south)"),
     "r_L_y_m": ("m", "true position in L, y (east)"),
@@ -48,7 +48,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "att_est_err_deg": ("deg", "angle between EKF and true attitude"),
     "thrust_cmd_N": ("N", "commanded main-engine thrust (0 when the engine is off)"),
     "thrust_true_N": ("N", "actual thrust of the truth engine model"),
-    "throttle": ("-", "commanded thrust / 3820 N"),
+    "throttle": ("-", "commanded thrust / the engine maximum (vehicle.engine.thrust_max_N)"),
     "thrust_dir_L_x": ("-", "true thrust axis +z_B in L, x"),
     "thrust_dir_L_y": ("-", "true thrust axis in L, y"),
     "thrust_dir_L_z": ("-", "true thrust axis in L, z"),

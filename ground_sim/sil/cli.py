@@ -62,7 +62,7 @@ def add_fly_parser(sub: argparse._SubParsersAction) -> None:
     f.add_argument(
         "--clamp-thrust",
         action="store_true",
-        help="open loop: clip the planned thrust to the engine's 416.5..3820 N",
+        help="open loop: clip the planned thrust to the engine's limits (vehicle.engine)",
     )
     f.add_argument(
         "--rotation-correction",
@@ -195,13 +195,14 @@ def cmd_fly(args: argparse.Namespace) -> int:
     sc = scenario_with(
         sc, gravity_degree=degree, rotation=args.rotation, third_bodies=args.third_bodies, seed=seed
     )
+    rate_hz = sc.flightsw.tick_rate_hz  # the flight clock the harness counts in
     opts = SilOptions(
         navigation=args.navigation,
         solver=args.solver,
         open_loop=args.open_loop,
         rotation_correction=args.rotation_correction,
         clamp_open_loop_thrust=args.clamp_thrust,
-        stop_tick=None if duration is None else round(duration * 150),
+        stop_tick=None if duration is None else round(duration * rate_hz),
     )
     bar = None
     if not args.json:
@@ -224,7 +225,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
     def progress(k: int) -> None:
         if bar is not None:
-            s = k // 150
+            s = k // rate_hz
             if s > last[0]:
                 bar.update(min(s, bar.total) - last[0])
                 last[0] = min(s, bar.total)
