@@ -205,103 +205,44 @@ def rk4_step(
     quaternion is renormalised after the step (eq. 3.5).
     """
     n = y.shape[0]
+    ys = scratch[4 * n : 5 * n]
+    tmp = scratch[5 * n : 5 * n + 6]
+    # stage s evaluates f(t0 + c_s h, y + c_s h k_{s-1}) into k_s = scratch[s n : (s+1) n],
+    # with c = (0, 1/2, 1/2, 1) (eq. A.1b-e)
+    for s in range(4):
+        c = 0.0 if s == 0 else (1.0 if s == 3 else 0.5)
+        if s == 0:
+            for i in range(n):
+                ys[i] = y[i]
+        else:
+            prev = (s - 1) * n
+            for i in range(n):
+                ys[i] = y[i] + (c * h) * scratch[prev + i]
+        derivative(
+            t0 + c * h,
+            ys,
+            held,
+            degree,
+            gm,
+            radius,
+            A,
+            B,
+            F,
+            C,
+            S,
+            G0,
+            work,
+            tb_gm,
+            tb_step,
+            tb_pos,
+            tb_vel,
+            tmp,
+            scratch[s * n : (s + 1) * n],
+        )
     k1 = scratch[0:n]
     k2 = scratch[n : 2 * n]
     k3 = scratch[2 * n : 3 * n]
     k4 = scratch[3 * n : 4 * n]
-    ys = scratch[4 * n : 5 * n]
-    tmp = scratch[5 * n : 5 * n + 6]
-    derivative(
-        t0,
-        y,
-        held,
-        degree,
-        gm,
-        radius,
-        A,
-        B,
-        F,
-        C,
-        S,
-        G0,
-        work,
-        tb_gm,
-        tb_step,
-        tb_pos,
-        tb_vel,
-        tmp,
-        k1,
-    )
-    hh = 0.5 * h
-    for i in range(n):
-        ys[i] = y[i] + hh * k1[i]
-    derivative(
-        t0 + hh,
-        ys,
-        held,
-        degree,
-        gm,
-        radius,
-        A,
-        B,
-        F,
-        C,
-        S,
-        G0,
-        work,
-        tb_gm,
-        tb_step,
-        tb_pos,
-        tb_vel,
-        tmp,
-        k2,
-    )
-    for i in range(n):
-        ys[i] = y[i] + hh * k2[i]
-    derivative(
-        t0 + hh,
-        ys,
-        held,
-        degree,
-        gm,
-        radius,
-        A,
-        B,
-        F,
-        C,
-        S,
-        G0,
-        work,
-        tb_gm,
-        tb_step,
-        tb_pos,
-        tb_vel,
-        tmp,
-        k3,
-    )
-    for i in range(n):
-        ys[i] = y[i] + h * k3[i]
-    derivative(
-        t0 + h,
-        ys,
-        held,
-        degree,
-        gm,
-        radius,
-        A,
-        B,
-        F,
-        C,
-        S,
-        G0,
-        work,
-        tb_gm,
-        tb_step,
-        tb_pos,
-        tb_vel,
-        tmp,
-        k4,
-    )
     h6 = h / 6.0
     for i in range(n):
         y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -237,10 +237,9 @@ class SphericalHarmonicGravity:
         self.work = np.zeros(4 * (self.degree + 1))
         self._out = np.zeros(3)
 
-    def accel_C(self, r_C_m: Array, out: Array | None = None) -> Array:
-        """Acceleration [m/s^2] in the body-fixed frame at body-fixed position ``r_C_m`` [m]."""
-        a = np.empty(3) if out is None else out
-        sh_accel_kernel(
+    def _evaluate(self, r_C_m: Array, out: Array) -> float:
+        """Kernel call: acceleration into ``out``, returns the potential."""
+        return sh_accel_kernel(
             float(r_C_m[0]),
             float(r_C_m[1]),
             float(r_C_m[2]),
@@ -254,27 +253,15 @@ class SphericalHarmonicGravity:
             self.S,
             self.G0,
             self.work,
-            a,
+            out,
         )
+
+    def accel_C(self, r_C_m: Array, out: Array | None = None) -> Array:
+        """Acceleration [m/s^2] in the body-fixed frame at body-fixed position ``r_C_m`` [m]."""
+        a = np.empty(3) if out is None else out
+        self._evaluate(r_C_m, a)
         return a
 
     def potential(self, r_C_m: Array) -> float:
         """Potential ``V = -U`` of eq. 3.23 [m^2/s^2] at body-fixed ``r_C_m`` [m]."""
-        return float(
-            sh_accel_kernel(
-                float(r_C_m[0]),
-                float(r_C_m[1]),
-                float(r_C_m[2]),
-                self.degree,
-                self.gm_m3_s2,
-                self.radius_m,
-                self.A,
-                self.B,
-                self.F,
-                self.C,
-                self.S,
-                self.G0,
-                self.work,
-                self._out,
-            )
-        )
+        return float(self._evaluate(r_C_m, self._out))
