@@ -22,7 +22,7 @@ import numpy as np
 from flightsw.errors import ConfigError
 from flightsw.guidance.layout import ConicLayout
 from flightsw.guidance.problem import Array
-from flightsw.guidance.status import SolveStatus
+from flightsw.guidance.status import ECOS_EXIT_STATUS, SolveStatus
 
 
 @dataclass
@@ -50,21 +50,6 @@ class Backend(Protocol):
     def solve(self, transcription: HasLayout) -> BackendResult:
         """Solve the transcription's current conic data; never raises for solver failures."""
         ...
-
-
-_ECOS_STATUS = {
-    0: SolveStatus.OK,
-    10: SolveStatus.OK_INACCURATE,
-    1: SolveStatus.INFEASIBLE,
-    11: SolveStatus.INFEASIBLE,
-    2: SolveStatus.NUMERIC,  # dual infeasible (unbounded): impossible for cost >= 0
-    12: SolveStatus.NUMERIC,
-    -1: SolveStatus.MAX_ITER,
-    -2: SolveStatus.NUMERIC,
-    -3: SolveStatus.NUMERIC,
-    -4: SolveStatus.NUMERIC,
-    -7: SolveStatus.NUMERIC,
-}
 
 
 class EcosBackend:
@@ -117,7 +102,7 @@ class EcosBackend:
         wall = time.perf_counter() - t0
         info = sol["info"]
         flag = int(info["exitFlag"])
-        status = _ECOS_STATUS.get(flag, SolveStatus.NUMERIC)
+        status = ECOS_EXIT_STATUS.get(flag, SolveStatus.NUMERIC)
         timing = info.get("timing", {})
         return BackendResult(
             status=status,

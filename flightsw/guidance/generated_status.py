@@ -6,26 +6,10 @@ tables below are the solvers' headers (ECOS ``ecos.h``, QOCO ``enums.h``).
 
 from __future__ import annotations
 
-from flightsw.guidance.status import SolveStatus
+from flightsw.guidance.status import ECOS_EXIT_STATUS, SolveStatus
 
-#: ECOS exit codes (ecos.h): 0 optimal, 10 optimal to reduced accuracy, 1/11 primal
-#: infeasible (certificate found, full/reduced accuracy), 2/12 dual infeasible (primal
-#: unbounded: impossible for this bounded problem, so a numerical failure), -1 max
-#: iterations, -2 numerics (search direction unreliable), -3 outside the cone, -4
-#: interrupted, -7 fatal (mapped as :mod:`flightsw.guidance.backends` maps Python ECOS).
-ECOS_STATUS = {
-    0: SolveStatus.OK,
-    10: SolveStatus.OK_INACCURATE,
-    1: SolveStatus.INFEASIBLE,
-    11: SolveStatus.INFEASIBLE,
-    2: SolveStatus.NUMERIC,
-    12: SolveStatus.NUMERIC,
-    -1: SolveStatus.MAX_ITER,
-    -2: SolveStatus.NUMERIC,
-    -3: SolveStatus.NUMERIC,
-    -4: SolveStatus.NUMERIC,
-    -7: SolveStatus.NUMERIC,
-}
+#: ECOS exit codes: one table for the Python package and the generated code (status.py).
+ECOS_STATUS = ECOS_EXIT_STATUS
 
 #: QOCO exit codes (enums.h): 0 unsolved, 1 solved, 2 solved inaccurate, 3 numerical
 #: error, 4 max iterations. QOCO has no infeasibility detection: an infeasible problem

@@ -40,3 +40,24 @@ class SolveStatus(enum.IntEnum):
     def label(self) -> str:
         """Lower-case name used in JSON output, e.g. ``"infeasible"``."""
         return self.name.lower()
+
+
+#: ECOS exit codes (ecos.h): 0 optimal, 10 optimal to reduced accuracy, 1/11 primal
+#: infeasible (certificate found, full/reduced accuracy), 2/12 dual infeasible (primal
+#: unbounded: impossible for this bounded problem, so a numerical failure), -1 max
+#: iterations, -2 numerics (search direction unreliable), -3 outside the cone, -4
+#: interrupted, -7 fatal; used by the ECOS package backend
+#: (:mod:`flightsw.guidance.backends`) and the generated ECOS code alike.
+ECOS_EXIT_STATUS: dict[int, SolveStatus] = {
+    0: SolveStatus.OK,
+    10: SolveStatus.OK_INACCURATE,
+    1: SolveStatus.INFEASIBLE,
+    11: SolveStatus.INFEASIBLE,
+    2: SolveStatus.NUMERIC,
+    12: SolveStatus.NUMERIC,
+    -1: SolveStatus.MAX_ITER,
+    -2: SolveStatus.NUMERIC,
+    -3: SolveStatus.NUMERIC,
+    -4: SolveStatus.NUMERIC,
+    -7: SolveStatus.NUMERIC,
+}
